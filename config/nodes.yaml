@@ -32,10 +32,12 @@ vehicle_simulator:
     vehicle_preset: ''            # '' = default_preset of vehicle.yaml
     vehicle_config_file: ''       # '' = the package's config/vehicle.yaml
     pacing: realtime              # realtime (locked to the wall clock) | lockstep
+    scheme: ''                    # '' = vehicle.yaml's simulation settings | paper
     substeps: 0                   # model sub-steps per 1 ms step; 0 = vehicle.yaml's
     input_samples_per_step: 1     # 1, or = substeps for a stream at the sub-step rate
     contact_model: ''             # '' = vehicle.yaml's | linear | hertz
     integrator: ''                # '' = vehicle.yaml's | newmark | exact
+    rail_reconstruction: ''       # '' = vehicle.yaml's | quintic_spline | linear
     publish_per_wheel: true       # the 16 typed AccelStamped/WrenchStamped topics
     publish_clock: false          # publish simulation time on /clock
     max_queue_s: 10.0             # input waiting longer than this is dropped (s)

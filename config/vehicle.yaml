@@ -85,10 +85,27 @@ presets:
     poisson_ratio: 0.3
     sweep_ks3_scale: 1000.0         # Table 2 read as kN/m
 
-# How the model is integrated. Shared by the offline CLI and the simulator node.
+# How the model is integrated. Shared by the offline CLI and the simulator node. The defaults
+# are the accurate ones: the rail continued between its samples by a quintic spline (C⁴,
+# 7 samples of look-ahead) and integrated exactly; see README "Measured accuracy".
 simulation:
   output_step_s: 0.001              # one output sample per 1 ms (1 kHz)
-  substeps: 1                       # integer model sub-steps per output step
+  substeps: 1                       # Newmark sub-steps per output step (exact needs none)
   contact_model: linear             # linear (paper, tangent stiffness at P0) | hertz
-  integrator: newmark               # newmark (paper, α=0.25, δ=0.5) | exact (linear only)
+  integrator: exact                 # exact (matrix exponential) | newmark (paper, α=0.25, δ=0.5)
+  rail_reconstruction: quintic_spline  # quintic_spline | linear (the paper's hold)
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
+
+# Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).
+schemes:
+  # the paper's own scheme, to re-run it as published: Newmark at 1 ms on a rail held linear
+  # between samples (hub modes 26 % low, hub accelerations off by several %: README)
+  paper:
+    integrator: newmark
+    substeps: 1
+    rail_reconstruction: linear
+  # nonlinear Hertz contact (loss of contact) needs Newmark sub-steps: 0.1 ms
+  hertz:
+    contact_model: hertz
+    integrator: newmark
+    substeps: 10

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 import sys
 from typing import Callable, Sequence
@@ -10,6 +9,7 @@ from typing import Callable, Sequence
 from railvib_ros.errors import ConfigError, RailvibError
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
+from railvib_ros.model.reconstruction import Reconstruction
 from railvib_ros.model.presets import load_vehicle_config
 
 
@@ -42,11 +42,15 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
                         help='elastic-layer stiffness Ks3 (N/m; default: the preset\'s)')
     parser.add_argument('--cs3', type=float, metavar='N_S_PER_M',
                         help='elastic-layer damping Cs3 (N·s/m; default: the preset\'s)')
-    parser.add_argument('--substeps', type=int, help='model sub-steps per 1 ms output step')
+    parser.add_argument('--scheme', help='named scheme of vehicle.yaml (e.g. paper: the '
+                        'paper\'s Newmark on a linearly held rail; default: the accurate one)')
+    parser.add_argument('--substeps', type=int, help='Newmark sub-steps per 1 ms output step')
     parser.add_argument('--contact', choices=[m.value for m in ContactModel],
                         help='contact model (default: from vehicle.yaml)')
     parser.add_argument('--integrator', choices=[i.value for i in Integrator],
                         help='integrator (default: from vehicle.yaml)')
+    parser.add_argument('--rail-reconstruction', choices=[r.value for r in Reconstruction],
+                        help='the rail between its samples (default: from vehicle.yaml)')
 
 
 def simulation_from_arguments(arguments: argparse.Namespace) -> tuple[
@@ -61,14 +65,9 @@ def simulation_from_arguments(arguments: argparse.Namespace) -> tuple[
         stiffness_n_per_m=arguments.ks3, damping_n_s_per_m=arguments.cs3)
     if params.elastic_layer_stiffness_n_per_m <= 0 or params.elastic_layer_damping_n_s_per_m < 0:
         raise ConfigError('--ks3 must be > 0 and --cs3 >= 0')
-    settings = config.simulation
-    changes: dict[str, object] = {}
-    if arguments.substeps is not None:
-        if arguments.substeps < 1:
-            raise ConfigError(f'--substeps must be >= 1, got {arguments.substeps}')
-        changes['substeps'] = arguments.substeps
-    if arguments.contact is not None:
-        changes['contact_model'] = ContactModel(arguments.contact)
-    if arguments.integrator is not None:
-        changes['integrator'] = Integrator(arguments.integrator)
-    return params, dataclasses.replace(settings, **changes)
+    if arguments.substeps is not None and arguments.substeps < 1:
+        raise ConfigError(f'--substeps must be >= 1, got {arguments.substeps}')
+    return params, config.settings(scheme=arguments.scheme, substeps=arguments.substeps,
+                                   contact_model=arguments.contact,
+                                   integrator=arguments.integrator,
+                                   rail_reconstruction=arguments.rail_reconstruction)

@@ -1,11 +1,12 @@
 """Many elastic-layer stiffnesses over one rail input at once (linear contact only).
 
-Each Ks3 value gets its own linear propagator X⁺ = T·X + W·u (see
-:func:`railvib_ros.model.integrator.linear_propagator`). The k transitions are stacked into a
-(k, 75, 75) array and every output step costs one batched matmul for all runs; the input
-terms W·u do not depend on the state, so they are computed for a block of steps with one
-large matrix product beforehand. The result equals k separate
-:meth:`railvib_ros.model.simulator.VehicleSimulator.run` calls to rounding (~1e-13 relative).
+Each Ks3 value gets its own linear propagator X⁺ = T·X + W·u on the step's window of rail
+samples u (see :func:`railvib_ros.model.integrator.linear_propagator`). The k transitions are
+stacked into a (k, 75, 75) array and every output step costs one batched matmul for all runs;
+the input terms W·u do not depend on the state, so they are computed for a block of steps with
+one large matrix product beforehand. The result equals k separate
+:meth:`railvib_ros.model.simulator.VehicleSimulator.run` calls to rounding (~1e-13 relative),
+the last steps with the rail held at the last sample as there.
 """
 from __future__ import annotations
 
@@ -16,9 +17,10 @@ import numpy as np
 
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import assemble, DOF_COUNT, DOF_INDEX, HUB_DOFS
-from railvib_ros.model.integrator import linear_propagator, WHEEL_COUNT
+from railvib_ros.model.integrator import linear_propagator, step_window, WHEEL_COUNT
 from railvib_ros.model.parameters import (
-    ContactModel, Integrator, SimulationSettings, VehicleParameters)
+    ContactModel, SimulationSettings, VehicleParameters)
+from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import floor_point_map
 
 _BLOCK_STEPS = 1024
@@ -49,13 +51,19 @@ class BatchResult:
     static_load_n: float
 
 
-def _step_inputs(rail: np.ndarray) -> np.ndarray:
-    """Rows u_i = [r_end(i−1), r(i)…] the propagator's input map acts on (r_end(−1) = 0)."""
-    count = rail.shape[0]
-    ends = rail if rail.ndim == 2 else rail[:, -1, :]
-    previous = np.vstack([np.zeros((1, WHEEL_COUNT)), ends[:-1]])
-    current = rail.reshape(count, -1)
-    return np.hstack([previous, current])
+def _step_windows(rail: np.ndarray, reconstruction: ReconstructionKernel) -> np.ndarray:
+    """Rows u_i: the rail-sample window of step i, (N, window·8).
+
+    Before the first sample the rail is level at 0 (the run starts at rest there); after the
+    last it is held at the last sample.
+    """
+    per_step = 1 if rail.ndim == 2 else rail.shape[1]
+    samples = rail.reshape(-1, WHEEL_COUNT)
+    padded = np.vstack([np.zeros((reconstruction.history + 1, WHEEL_COUNT)), samples,
+                        np.repeat(samples[-1:], reconstruction.lookahead + per_step, axis=0)])
+    window = step_window(reconstruction, per_step)
+    views = np.lib.stride_tricks.sliding_window_view(padded, (window, WHEEL_COUNT))[:, 0]
+    return views[:rail.shape[0] * per_step:per_step].reshape(rail.shape[0], -1)
 
 
 def run_batch(params: VehicleParameters, settings: SimulationSettings,
@@ -69,9 +77,9 @@ def run_batch(params: VehicleParameters, settings: SimulationSettings,
         settings: output step, sub-steps and integrator (newmark or exact); the contact
             model must be linear.
         stiffnesses_n_per_m: the k Ks3 values (N/m).
-        rail_heights_m: (N, 8) rail heights at the end of each output step (interpolated
-            across sub-steps), or (N, substeps, 8), one row per sub-step end — as
-            :meth:`VehicleSimulator.step` accepts.
+        rail_heights_m: (N, 8) rail samples, one per output step, or (N, n, 8), n samples
+            per output step (n dividing the sub-steps) — as :meth:`VehicleSimulator.run`
+            takes them.
 
     Raises:
         ParameterRangeError: Hertz contact, a non-finite or non-positive stiffness, or a rail
@@ -87,28 +95,32 @@ def run_batch(params: VehicleParameters, settings: SimulationSettings,
     rail = np.asarray(rail_heights_m, dtype=float)
     substeps = settings.substeps
     if not ((rail.ndim == 2 and rail.shape[1] == WHEEL_COUNT)
-            or (rail.ndim == 3 and rail.shape[1:] == (substeps, WHEEL_COUNT))):
-        raise ParameterRangeError(f'rail heights must be (N, 8) or (N, {substeps}, 8), '
-                                  f'got shape {rail.shape}')
+            or (rail.ndim == 3 and rail.shape[2] == WHEEL_COUNT and rail.shape[1] >= 1
+                and substeps % rail.shape[1] == 0)):
+        raise ParameterRangeError(f'rail heights must be (N, 8) or (N, n, 8) with n dividing '
+                                  f'the {substeps} sub-steps, got shape {rail.shape}')
     if rail.shape[0] == 0 or not np.all(np.isfinite(rail)):
         raise ParameterRangeError('rail heights must be non-empty and finite (m)')
-    exact = settings.integrator is Integrator.EXACT
+    reconstruction = kernel(settings.rail_reconstruction)
     transitions, input_maps = [], []
     static_load = tangent = 0.0
     for value in stiffness:
         matrices = assemble(params.with_elastic_layer(stiffness_n_per_m=value))
         propagator = linear_propagator(matrices, output_step_s=settings.output_step_s,
-                                       substeps=substeps, exact=exact)
+                                       substeps=substeps, integrator=settings.integrator,
+                                       rail=reconstruction,
+                                       input_samples_per_step=1 if rail.ndim == 2
+                                       else rail.shape[1])
         transitions.append(propagator.transition)
-        input_maps.append(propagator.interpolated_inputs if rail.ndim == 2
-                          else propagator.per_substep_inputs)
+        input_maps.append(propagator.input_map)
+        end_weights = propagator.end_weights
         static_load = matrices.contact.static_load_n
         tangent = matrices.contact.tangent_stiffness_n_per_m
     runs = stiffness.size
     transition = np.stack(transitions)                                   # (k, 75, 75)
     state_size = transition.shape[1]
     input_map = np.stack(input_maps).reshape(runs * state_size, -1)      # (k·75, m)
-    inputs = _step_inputs(rail)                                 # (N, m)
+    inputs = _step_windows(rail, reconstruction)                # (N, window·8)
     count = rail.shape[0]
     selected = np.empty((count, runs, _SELECTED.size))
     state = np.zeros((runs, state_size, 1))
@@ -125,7 +137,8 @@ def run_batch(params: VehicleParameters, settings: SimulationSettings,
     accel = selected[:, :, WHEEL_COUNT:2 * WHEEL_COUNT]
     floor_map = floor_point_map(params)[:, [DOF_INDEX['car_bounce'], DOF_INDEX['car_pitch']]]
     floor = selected[:, :, 2 * WHEEL_COUNT:] @ floor_map.T
-    end_rail = rail if rail.ndim == 2 else rail[:, -1, :]
+    end_rail = np.einsum('w,nwm->nm', end_weights,
+                         inputs.reshape(count, len(end_weights), WHEEL_COUNT))
     force = static_load + tangent * (end_rail[None, :, :] - hub)
     return BatchResult(stiffness_n_per_m=stiffness,
                        time_s=np.arange(1, count + 1) * settings.output_step_s,

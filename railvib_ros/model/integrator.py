@@ -1,26 +1,31 @@
-"""Time integration of the 25-DOF model: Newmark-β and an exact linear propagator.
+"""Time integration of the 25-DOF model: an exact propagator and Newmark-β.
 
-The state is X = [q, q̇, q̈] (75 values, deviations from static equilibrium). For linear
-contact every scheme is a linear map over one output step,
+The state is X = [q, q̇, q̈] (75 values, deviations from static equilibrium). Between its
+samples the rail is a polynomial of a window of samples (:mod:`railvib_ros.model.reconstruction`),
+so for linear contact every scheme is one linear map over one output step,
 
-    X⁺ = T·X + G·[r⁻, r⁺],
+    X⁺ = T·X + W·[r_a, …, r_b],
 
-where r⁻ and r⁺ are the 8 rail heights under the wheels at the start and end of the step
-(the input is interpolated linearly in between). ``T`` and ``G`` are built once per system
-(and again when Ks3 changes), so one output step costs two small matrix-vector products
-whatever the number of sub-steps.
+on the window of rail samples that the step's reconstruction needs. ``T`` and ``W`` are built
+once per system (and again when Ks3 changes), so one output step costs one matrix-vector
+product whatever the number of sub-steps or input samples per step. ``exact`` integrates the
+rail polynomial with the matrix exponential (no integration error at all: the only error left
+is the reconstruction's); ``newmark`` is the paper's average-acceleration scheme.
 
 For nonlinear Hertz contact :class:`HertzNewmark` runs the sub-steps one by one and solves the
 contact forces with Newton's method condensed onto the 8 hub DOFs.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
 from railvib_ros.model.assembly import DOF_COUNT, SystemMatrices, WHEEL_NAMES
+from railvib_ros.model.parameters import Integrator
+from railvib_ros.model.reconstruction import ReconstructionKernel
 
 NEWMARK_ALPHA = 0.25  # paper eq. 21: α (β in most texts)
 NEWMARK_DELTA = 0.5   # paper eq. 21: δ (γ in most texts)
@@ -92,76 +97,111 @@ def newmark_transition(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
     return transition, input_map
 
 
-def compose_substeps(transition: np.ndarray, input_pair: np.ndarray,
-                     substeps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Compose ``substeps`` steps X_k = T·X_{k−1} + G·[r_{k−1}, r_k] into one output step.
+def polynomial_hold_transition(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                               load_map: np.ndarray, dt_s: float,
+                               degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Exact one-step map of M q̈ + C q̇ + K q = B·r for an input polynomial over the step.
 
-    Args:
-        transition: T (s×s) of one sub-step.
-        input_pair: G (s×2m) of one sub-step, acting on the inputs at its start and end.
-        substeps: n.
-
-    Returns:
-        T_n (s×s) and W (s×m(n+1)) such that X_n = T_n·X_0 + W·[r_0, r_1, …, r_n].
-    """
-    m = input_pair.shape[1] // 2
-    composed = np.eye(transition.shape[0])
-    inputs = np.zeros((transition.shape[0], m * (substeps + 1)))
-    for index in range(1, substeps + 1):
-        composed = transition @ composed
-        inputs = transition @ inputs
-        inputs[:, m * (index - 1):m * (index + 1)] += input_pair
-    return composed, inputs
-
-
-def interpolation_matrix(substeps: int, width: int) -> np.ndarray:
-    """Map [r⁻, r⁺] (2·width) to [r_0, …, r_n] with r_k = (1 − k/n)·r⁻ + (k/n)·r⁺."""
-    weights = np.arange(substeps + 1) / substeps
-    return np.hstack([np.kron((1.0 - weights)[:, None], np.eye(width)),
-                      np.kron(weights[:, None], np.eye(width))])
-
-
-def exact_transition(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-                     load_map: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact discrete propagator of M q̈ + C q̇ + K q = B·r for an input linear over each step.
-
-    With x = [q, q̇], ẋ = A x + E r, the first-order-hold discretisation over ``dt_s`` is
-    x⁺ = Φ x + Γ⁻ r⁻ + Γ⁺ r⁺, taken from one matrix exponential of the augmented matrix
-    [[A, E, 0], [0, 0, I/h], [0, 0, 0]]·h. The acceleration is appended from the equation of
-    motion, q̈⁺ = M⁻¹(B r⁺ − K q⁺ − C q̇⁺), so the state layout matches :func:`compose_substeps`.
+    With x = [q, q̇], ẋ = A x + E r and r(t) = Σ_p u_p (t/h)^p on [0, h], the solution is
+    x(h) = e^{Ah} x(0) + Σ_p Γ_p u_p with Γ_p = ∫₀^h e^{A(h−τ)} E (τ/h)^p dτ. All Γ_p come from
+    one matrix exponential of the block matrix [[A h, E h, 0, …], [0, 0, I, …], …, [0, …, 0]]
+    (a chain of integrators; Van Loan, "Computing integrals involving the matrix exponential",
+    IEEE Trans. Automatic Control 23(3), 1978): its block (0, p + 1) is Γ_p / p!. The
+    acceleration is appended from the equation of motion, q̈(h) = M⁻¹(B r(h) − K q − C q̇).
 
     Returns:
-        T (3n×3n) and G (3n×2m), as :func:`compose_substeps`.
+        T (3n×3n) on X = [q, q̇, q̈] and Γ (degree + 1, 3n, m).
     """
     n, m = mass.shape[0], load_map.shape[1]
     mass_inverse = np.diag(1.0 / np.diag(mass)) if _is_diagonal(mass) else np.linalg.inv(mass)
-    system = np.zeros((2 * n, 2 * n))
-    system[:n, n:] = np.eye(n)
-    system[n:, :n] = -mass_inverse @ stiffness
-    system[n:, n:] = -mass_inverse @ damping
-    input_matrix = np.vstack([np.zeros((n, m)), mass_inverse @ load_map])
-    augmented = np.zeros((2 * n + 2 * m, 2 * n + 2 * m))
-    augmented[:2 * n, :2 * n] = system * dt_s
-    augmented[:2 * n, 2 * n:2 * n + m] = input_matrix * dt_s
-    augmented[2 * n:2 * n + m, 2 * n + m:] = np.eye(m)
+    size = 2 * n + (degree + 1) * m
+    augmented = np.zeros((size, size))
+    augmented[:n, n:2 * n] = np.eye(n) * dt_s
+    augmented[n:2 * n, :n] = -mass_inverse @ stiffness * dt_s
+    augmented[n:2 * n, n:2 * n] = -mass_inverse @ damping * dt_s
+    augmented[n:2 * n, 2 * n:2 * n + m] = mass_inverse @ load_map * dt_s
+    for power in range(degree):
+        row = 2 * n + power * m
+        augmented[row:row + m, row + m:row + 2 * m] = np.eye(m)
     exponential = scipy.linalg.expm(augmented)
     phi = exponential[:2 * n, :2 * n]
-    gamma_1 = exponential[:2 * n, 2 * n:2 * n + m]   # ∫ e^{A s} ds E
-    gamma_2 = exponential[:2 * n, 2 * n + m:]         # ∫ e^{A s} (h − s)/h ds E
-    # r(t) = r⁻ + (r⁺ − r⁻)·t/h  →  x⁺ = Φx + (Γ1 − Γ2) r⁻ + Γ2 r⁺
-    from_start = gamma_1 - gamma_2
-    from_end = gamma_2
     accel_state = np.hstack([-mass_inverse @ stiffness, -mass_inverse @ damping])
     accel_input = mass_inverse @ load_map
     transition = np.zeros((3 * n, 3 * n))
     transition[:2 * n, :2 * n] = phi
     transition[2 * n:, :2 * n] = accel_state @ phi
-    input_pair = np.zeros((3 * n, 2 * m))
-    input_pair[:2 * n, :m] = from_start
-    input_pair[:2 * n, m:] = from_end
-    input_pair[2 * n:, :m] = accel_state @ from_start
-    input_pair[2 * n:, m:] = accel_state @ from_end + accel_input
-    return transition, input_pair
+    gammas = np.zeros((degree + 1, 3 * n, m))
+    for power in range(degree + 1):
+        column = 2 * n + power * m
+        gamma = math.factorial(power) * exponential[:2 * n, column:column + m]
+        gammas[power, :2 * n] = gamma
+        gammas[power, 2 * n:] = accel_state @ gamma + accel_input   # r(h) = Σ_p u_p
+    return transition, gammas
+
+
+def newmark_polynomial_transition(mass: np.ndarray, stiffness: np.ndarray,
+                                  damping: np.ndarray, load_map: np.ndarray, dt_s: float,
+                                  substeps: int, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """``substeps`` Newmark steps over [0, h] on r(t) = Σ_p u_p (t/h)^p, as one map.
+
+    The load of sub-step j is B·r(j·h/n) (Newmark uses the load at the end of each step), so
+    X_n = T^n X_0 + Σ_p Γ_p u_p with Γ_p = Σ_j T^{n−j} B_r (j/n)^p.
+
+    Returns:
+        T^n (3n×3n) and Γ (degree + 1, 3n, m), as :func:`polynomial_hold_transition`.
+    """
+    transition, input_map = newmark_transition(mass, stiffness, damping, load_map,
+                                               dt_s / substeps)
+    composed = np.eye(transition.shape[0])
+    gammas = np.zeros((degree + 1, transition.shape[0], load_map.shape[1]))
+    for index in range(1, substeps + 1):
+        composed = transition @ composed
+        gammas = transition @ gammas
+        gammas += (index / substeps) ** np.arange(degree + 1)[:, None, None] * input_map
+    return composed, gammas
+
+
+def compose_intervals(transition: np.ndarray, gammas: np.ndarray,
+                      rail: ReconstructionKernel, intervals: int) -> tuple[np.ndarray, np.ndarray]:
+    """Compose ``intervals`` input intervals, each X⁺ = T·X + Σ_p Γ_p u_p, into one map.
+
+    The rail polynomial of interval i comes from its window of samples through the
+    reconstruction kernel, u_p = Σ_o coefficients[o, p]·r_{i+o}; the windows of consecutive
+    intervals overlap, and together they span :func:`step_window` samples.
+
+    Returns:
+        T_n (3n×3n) and W (3n×(window·m)) with X_n = T_n·X_0 + W·[r_a, r_{a+1}, …], the samples
+        of the window in time order, the m wheels of each sample together.
+    """
+    m = gammas.shape[2]
+    per_interval = np.einsum('wp,psm->swm', rail.coefficients, gammas).reshape(
+        gammas.shape[1], rail.window * m)
+    composed = np.eye(transition.shape[0])
+    inputs = np.zeros((transition.shape[0], step_window(rail, intervals) * m))
+    for index in range(intervals):
+        composed = transition @ composed
+        inputs = transition @ inputs
+        inputs[:, index * m:(index + rail.window) * m] += per_interval
+    return composed, inputs
+
+
+def step_window(rail: ReconstructionKernel, intervals: int) -> int:
+    """Samples in the window of one output step of ``intervals`` input intervals."""
+    return rail.window + intervals - 1
+
+
+def rail_weights(rail: ReconstructionKernel, intervals: int,
+                 times: np.ndarray) -> np.ndarray:
+    """Weights (len(times), window) of the step window's samples in the rail at ``times``.
+
+    ``times`` are in input intervals from the start of the output step, in (0, intervals].
+    """
+    times = np.asarray(times, dtype=float)
+    interval = np.clip(np.ceil(times).astype(int) - 1, 0, intervals - 1)
+    weights = np.zeros((times.size, step_window(rail, intervals)))
+    for row, (index, time) in enumerate(zip(interval, times)):
+        weights[row, index:index + rail.window] = rail.weights_at(time - index)
+    return weights
 
 
 def _is_diagonal(matrix: np.ndarray) -> bool:
@@ -170,52 +210,55 @@ def _is_diagonal(matrix: np.ndarray) -> bool:
 
 @dataclass(frozen=True)
 class LinearPropagator:
-    """One output step of the linear-contact model: X⁺ = T·X + W·inputs.
+    """One output step of the linear-contact model: X⁺ = T·X + W·[r_a, …] on a sample window.
 
     Attributes:
         transition: T (75×75).
-        per_substep_inputs: W (75×8(n+1)) on [r_0, r_1, …, r_n], the rail heights at the start
-            of the step and at the end of each sub-step.
-        interpolated_inputs: W·I (75×16) on [r⁻, r⁺], the rail interpolated linearly between
-            the heights at the start and end of the step.
-        interpolated_step, per_substep_step: [T | W·I] and [T | W], so that one product with
-            [X, r⁻, r⁺] (or [X, r_0, …, r_n]) is the whole step.
+        input_map: W (75×8·window) on the step's window of rail samples (time order, the 8
+            wheels of each sample together; see :func:`compose_intervals`).
+        step_matrix: [T | W], so that one product with [X, window] is the whole step.
+        end_weights: (window,) weights of the window's samples in the rail at the step's end
+            (what the contact force of that instant is computed from).
     """
 
     transition: np.ndarray
-    per_substep_inputs: np.ndarray
-    interpolated_inputs: np.ndarray
-    interpolated_step: np.ndarray
-    per_substep_step: np.ndarray
+    input_map: np.ndarray
+    step_matrix: np.ndarray
+    end_weights: np.ndarray
 
 
 def linear_propagator(matrices: SystemMatrices, *, output_step_s: float, substeps: int,
-                      exact: bool) -> LinearPropagator:
-    """Build the linear-contact propagator over one output step of ``substeps`` sub-steps.
+                      integrator: Integrator, rail: ReconstructionKernel,
+                      input_samples_per_step: int = 1) -> LinearPropagator:
+    """Build the linear-contact propagator over one output step.
 
     Args:
         matrices: the assembled system.
         output_step_s: output step h (s).
-        substeps: sub-steps per output step.
-        exact: matrix-exponential sub-steps (exact for rail heights linear over each
-            sub-step) instead of Newmark.
+        substeps: Newmark sub-steps per output step (a multiple of the input samples per
+            step); the exact propagator integrates each input interval in one piece.
+        integrator: ``exact`` (matrix exponential of the rail polynomial: exact for the
+            reconstructed rail) or ``newmark``.
+        rail: how the rail continues between its samples.
+        input_samples_per_step: rail samples per output step (1 for a stream at the output
+            rate, e.g. 10 for a 10 kHz stream under a 1 kHz output).
     """
     k_h = matrices.contact.tangent_stiffness_n_per_m
     load_map = k_h * matrices.contact_selection.T
-    step_s = output_step_s / substeps
-    if exact:
-        transition, input_pair = exact_transition(matrices.mass, matrices.stiffness,
-                                                  matrices.damping, load_map, step_s)
+    interval_s = output_step_s / input_samples_per_step
+    if integrator is Integrator.EXACT:
+        transition, gammas = polynomial_hold_transition(
+            matrices.mass, matrices.stiffness, matrices.damping, load_map, interval_s,
+            rail.degree)
     else:
-        transition, input_map = newmark_transition(matrices.mass, matrices.stiffness,
-                                                   matrices.damping, load_map, step_s)
-        input_pair = np.hstack([np.zeros_like(input_map), input_map])
-    composed, per_substep = compose_substeps(transition, input_pair, substeps)
-    interpolated = per_substep @ interpolation_matrix(substeps, load_map.shape[1])
-    return LinearPropagator(
-        transition=composed, per_substep_inputs=per_substep, interpolated_inputs=interpolated,
-        interpolated_step=np.hstack([composed, interpolated]),
-        per_substep_step=np.hstack([composed, per_substep]))
+        transition, gammas = newmark_polynomial_transition(
+            matrices.mass, matrices.stiffness, matrices.damping, load_map, interval_s,
+            substeps // input_samples_per_step, rail.degree)
+    composed, inputs = compose_intervals(transition, gammas, rail, input_samples_per_step)
+    end_weights = rail_weights(rail, input_samples_per_step,
+                               np.array([float(input_samples_per_step)]))[0]
+    return LinearPropagator(transition=composed, input_map=inputs,
+                            step_matrix=np.hstack([composed, inputs]), end_weights=end_weights)
 
 
 @dataclass(frozen=True)

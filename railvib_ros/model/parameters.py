@@ -6,6 +6,7 @@ import enum
 from dataclasses import dataclass
 
 from railvib_ros.config import Field, in_range, non_negative, one_of, positive
+from railvib_ros.model.reconstruction import Reconstruction
 
 
 class ContactModel(str, enum.Enum):
@@ -19,7 +20,7 @@ class Integrator(str, enum.Enum):
     """Time integration scheme."""
 
     NEWMARK = 'newmark'  # average acceleration, α = 0.25, δ = 0.5 (the paper's)
-    EXACT = 'exact'      # matrix exponential with first-order hold (linear contact only)
+    EXACT = 'exact'      # matrix exponential of the reconstructed rail (linear contact only)
 
 
 @dataclass(frozen=True)
@@ -71,12 +72,13 @@ class VehicleParameters:
 
 @dataclass(frozen=True)
 class SimulationSettings:
-    """How the model is stepped: output step, sub-steps, contact law and integrator."""
+    """How the model is stepped: output step, sub-steps, contact law, integrator, rail."""
 
     output_step_s: float
     substeps: int
     contact_model: ContactModel
     integrator: Integrator
+    rail_reconstruction: Reconstruction
     absurd_static_deflection_m: float
 
     @property
@@ -99,5 +101,6 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'substeps': Field(int, in_range(1, 1000)),
     'contact_model': Field(str, one_of(*(m.value for m in ContactModel))),
     'integrator': Field(str, one_of(*(i.value for i in Integrator))),
+    'rail_reconstruction': Field(str, one_of(*(r.value for r in Reconstruction))),
     'absurd_static_deflection_m': Field(float, positive),
 }

@@ -1,6 +1,7 @@
 """Loading vehicle presets and simulation settings from ``config/vehicle.yaml``."""
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -9,11 +10,11 @@ from railvib_ros.config import load_preset_file, pick_preset, validate
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import static_equilibrium
 from railvib_ros.model.parameters import (
-    ContactModel, Integrator, SIMULATION_SCHEMA, SimulationSettings, VEHICLE_SCHEMA,
+    ContactModel, Integrator, Reconstruction, SIMULATION_SCHEMA, SimulationSettings, VEHICLE_SCHEMA,
     VehicleParameters)
 
 VEHICLE_FILE = 'vehicle.yaml'
-_TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'simulation')
+_TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'simulation', 'schemes')
 logger = logging.getLogger(__name__)
 
 
@@ -26,6 +27,47 @@ class VehicleConfig:
     default_preset: str
     table2_ks3_n_per_m: tuple[float, ...]
     simulation: SimulationSettings
+    schemes: dict[str, SimulationSettings]
+
+    def scheme(self, name: str | None) -> SimulationSettings:
+        """Settings of the named scheme (``simulation`` with its overrides), or the defaults.
+
+        Raises:
+            ConfigError: for an unknown name, listing the known ones.
+        """
+        if not name:
+            return self.simulation
+        if name not in self.schemes:
+            raise ConfigError(f'{self.source}: schemes: unknown scheme {name!r} '
+                              f'(known: {", ".join(sorted(self.schemes))})')
+        return self.schemes[name]
+
+    def settings(self, *, scheme: str | None = None, substeps: int | None = None,
+                 contact_model: str | None = None, integrator: str | None = None,
+                 rail_reconstruction: str | None = None) -> SimulationSettings:
+        """The settings of ``scheme`` with the given overrides (``None``, 0 or '' = keep).
+
+        The one place where the CLI's options and the node's parameters become settings.
+
+        Raises:
+            ConfigError: for an unknown scheme or value, or sub-steps < 0.
+        """
+        settings = self.scheme(scheme)
+        changes: dict[str, object] = {}
+        if substeps:
+            if substeps < 0:
+                raise ConfigError(f'substeps must be >= 1, got {substeps}')
+            changes['substeps'] = int(substeps)
+        for key, kind, value in (('contact_model', ContactModel, contact_model),
+                                 ('integrator', Integrator, integrator),
+                                 ('rail_reconstruction', Reconstruction, rail_reconstruction)):
+            if value:
+                try:
+                    changes[key] = kind(value)
+                except ValueError:
+                    raise ConfigError(f'{key}: unknown value {value!r} (known: '
+                                      f'{", ".join(v.value for v in kind)})') from None
+        return dataclasses.replace(settings, **changes)
 
     def preset(self, name: str | None = None) -> VehicleParameters:
         """Return preset ``name`` (the default preset when ``None``).
@@ -55,12 +97,15 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
         name: VehicleParameters(**validate(values, VEHICLE_SCHEMA,
                                            source=f'{source}: presets.{name}'))
         for name, values in data['presets'].items()}
-    raw_settings = validate(data['simulation'], SIMULATION_SCHEMA, source=f'{source}: simulation')
-    settings = SimulationSettings(
-        output_step_s=raw_settings['output_step_s'], substeps=raw_settings['substeps'],
-        contact_model=ContactModel(raw_settings['contact_model']),
-        integrator=Integrator(raw_settings['integrator']),
-        absurd_static_deflection_m=raw_settings['absurd_static_deflection_m'])
+    settings = _settings(data['simulation'], f'{source}: simulation')
+    if not isinstance(data['schemes'], dict):
+        raise ConfigError(f'{source}: schemes: must be a mapping of scheme names')
+    schemes = {}
+    for name, overrides in data['schemes'].items():
+        if not isinstance(overrides, dict):
+            raise ConfigError(f'{source}: schemes.{name}: must be a mapping of settings')
+        schemes[name] = _settings({**data['simulation'], **overrides},
+                                  f'{source}: schemes.{name}')
     table2 = data['table2_ks3_n_per_m']
     if (not isinstance(table2, list) or not table2
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
@@ -69,10 +114,20 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
     config = VehicleConfig(source=source, presets=presets,
                            default_preset=str(data['default_preset']),
                            table2_ks3_n_per_m=tuple(float(v) for v in table2),
-                           simulation=settings)
+                           simulation=settings, schemes=schemes)
     if config.default_preset not in presets:
         raise ConfigError(f'{source}: default_preset: unknown preset {config.default_preset!r}')
     return config
+
+
+def _settings(values: object, source: str) -> SimulationSettings:
+    raw = validate(values, SIMULATION_SCHEMA, source=source)
+    return SimulationSettings(
+        output_step_s=raw['output_step_s'], substeps=raw['substeps'],
+        contact_model=ContactModel(raw['contact_model']),
+        integrator=Integrator(raw['integrator']),
+        rail_reconstruction=Reconstruction(raw['rail_reconstruction']),
+        absurd_static_deflection_m=raw['absurd_static_deflection_m'])
 
 
 def static_deflection_warning(params: VehicleParameters, limit_m: float) -> str | None:

@@ -1,54 +1,97 @@
-"""Closed-form response of the linear model, the independent reference for the integrators."""
+"""The steady-state response of the linear model to a smooth rail: the reference for accuracy.
+
+Solved in the frequency domain, with no time stepping and no sampled rail: it is the truth
+that every integrator and rail reconstruction is measured against (tests and benchmarks).
+"""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-import scipy.linalg
 
-from railvib_ros.model.assembly import DOF_COUNT, HUB_DOFS, SystemMatrices
+from railvib_ros.model.assembly import HUB_DOFS, SystemMatrices
+
+__all__ = ['MultiSineRail', 'steady_state_motion', 'steady_state_response']
 
 
-def harmonic_rail_response(matrices: SystemMatrices, *, frequency_hz: float,
-                           amplitudes_m: np.ndarray, output_step_s: float,
-                           step_count: int) -> np.ndarray:
-    """Exact hub accelerations for rail heights r_k(t) = Im(A_k·e^{i2πft}), starting at rest.
+@dataclass(frozen=True)
+class MultiSineRail:
+    """A smooth rail seen by the front axle: r(t) = Σ_i Im(A_i·e^{i2πf_i t}) per rail.
 
-    Real A_k give A_k·sin(2πft); A_k = −i·a gives −a·cos(2πft); f = 0 with A_k = i·a gives a
-    constant a. Responses to several such inputs superpose.
+    Axle j meets the same rail ``delays_s[j]`` later (its distance behind the front axle over
+    the speed), so wheel (j, side) sees r_side(t − delays_s[j]).
 
-    The linear-contact model M q̈ + C q̇ + K q = k_H Sᵀ r(t) with q(0) = q̇(0) = 0 has the
-    solution q = q_p + q_h: the steady state q_p = Im(Q e^{iωt}) with
-    (K − ω²M + iωC) Q = k_H Sᵀ A, and the free response x_h(t) = e^{𝒜t}(x(0) − x_p(0)) of the
-    state-space matrix 𝒜, advanced by the exact one-step matrix e^{𝒜h}.
+    Attributes:
+        frequencies_hz: (F,) frequencies f_i at the wheel (Hz).
+        left_m, right_m: (F,) complex amplitudes A_i of the left and right rail (m).
+        delays_s: (4,) axle delays behind the front axle (s).
+    """
 
-    Args:
-        matrices: the assembled system (linear contact).
-        frequency_hz: excitation frequency f (Hz).
-        amplitudes_m: complex A_k for the 8 wheels (m).
-        output_step_s: sample interval h (s).
-        step_count: number of samples N; sample k is at t = (k + 1)·h.
+    frequencies_hz: np.ndarray
+    left_m: np.ndarray
+    right_m: np.ndarray
+    delays_s: np.ndarray
+
+    def wheel_amplitudes_m(self) -> np.ndarray:
+        """(F, 8) complex amplitudes under the 8 wheels (WHEEL_NAMES order)."""
+        phase = np.exp(-2j * np.pi * np.outer(self.frequencies_hz, self.delays_s))   # (F, 4)
+        amplitudes = np.empty((len(self.frequencies_hz), 8), dtype=complex)
+        amplitudes[:, 0::2] = self.left_m[:, None] * phase
+        amplitudes[:, 1::2] = self.right_m[:, None] * phase
+        return amplitudes
+
+    def front_axle(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right rail heights (m) under the front axle at ``times_s``."""
+        carrier = np.exp(2j * np.pi * np.outer(times_s, self.frequencies_hz))
+        return (carrier @ self.left_m).imag, (carrier @ self.right_m).imag
+
+    def wheels(self, times_s: np.ndarray) -> np.ndarray:
+        """(N, 8) rail heights under the 8 wheels at ``times_s`` (m)."""
+        carrier = np.exp(2j * np.pi * np.outer(times_s, self.frequencies_hz))
+        return (carrier @ self.wheel_amplitudes_m()).imag
+
+
+def steady_state_response(matrices: SystemMatrices, rail: MultiSineRail,
+                          times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state hub accelerations and contact-force fluctuations on a multi-sine rail.
+
+    For linear contact, M q̈ + C q̇ + K q = k_H Sᵀ r(t). Each frequency ω gives
+    (K − ω²M + iωC) Q = k_H Sᵀ A, the hub acceleration −ω² S Q and the contact force
+    fluctuation P − P0 = k_H (A − S Q); the responses superpose.
 
     Returns:
-        (N, 8) hub vertical accelerations (m/s²).
+        (N, 8) hub vertical accelerations (m/s²) and (N, 8) contact forces minus P0 (N).
     """
-    n = DOF_COUNT
+    k_h = matrices.contact.tangent_stiffness_n_per_m
+    wheel_amplitudes = rail.wheel_amplitudes_m()
+    accel = np.zeros((len(times_s), len(HUB_DOFS)))
+    force = np.zeros_like(accel)
+    for frequency, amplitudes in zip(rail.frequencies_hz, wheel_amplitudes):
+        omega = 2.0 * np.pi * frequency
+        hub = _hub_solution(matrices, frequency, amplitudes)[HUB_DOFS]
+        carrier = np.exp(1j * omega * np.asarray(times_s))[:, None]
+        accel += (-omega ** 2 * hub[None, :] * carrier).imag
+        force += (k_h * (amplitudes - hub)[None, :] * carrier).imag
+    return accel, force
+
+
+def _hub_solution(matrices: SystemMatrices, frequency_hz: float,
+                  amplitudes_m: np.ndarray) -> np.ndarray:
+    """Complex DOF amplitudes Q of (K − ω²M + iωC) Q = k_H Sᵀ A."""
     omega = 2.0 * np.pi * frequency_hz
-    mass, stiffness, damping = matrices.mass, matrices.stiffness, matrices.damping
-    load = matrices.contact.tangent_stiffness_n_per_m * (
-        matrices.contact_selection.T @ np.asarray(amplitudes_m, dtype=complex))
-    amplitude = np.linalg.solve(stiffness - omega ** 2 * mass + 1j * omega * damping, load)
-    mass_inverse = 1.0 / np.diag(mass)
-    system = np.zeros((2 * n, 2 * n))
-    system[:n, n:] = np.eye(n)
-    system[n:, :n] = -mass_inverse[:, None] * stiffness
-    system[n:, n:] = -mass_inverse[:, None] * damping
-    propagator = scipy.linalg.expm(system * output_step_s)
-    # x_p(0) = [Im Q, Im(iωQ)]; the homogeneous part starts at −x_p(0)
-    free = -np.concatenate([amplitude.imag, (1j * omega * amplitude).imag])
-    times = output_step_s * np.arange(1, step_count + 1)
-    steady = (-omega ** 2 * amplitude[HUB_DOFS][None, :]
-              * np.exp(1j * omega * times)[:, None]).imag
-    accel = np.empty((step_count, len(HUB_DOFS)))
-    for index in range(step_count):
-        free = propagator @ free
-        accel[index] = steady[index] + (system[n:] @ free)[HUB_DOFS]
-    return accel
+    dynamic = matrices.stiffness - omega ** 2 * matrices.mass + 1j * omega * matrices.damping
+    return np.linalg.solve(dynamic, matrices.contact.tangent_stiffness_n_per_m
+                           * matrices.contact_selection.T @ amplitudes_m)
+
+
+def steady_state_motion(matrices: SystemMatrices, rail: MultiSineRail,
+                        time_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The 25 DOF displacements and velocities of the steady state at ``time_s``."""
+    displacement = np.zeros(matrices.mass.shape[0])
+    velocity = np.zeros_like(displacement)
+    for frequency, amplitudes in zip(rail.frequencies_hz, rail.wheel_amplitudes_m()):
+        phasor = _hub_solution(matrices, frequency, amplitudes) * np.exp(
+            2j * np.pi * frequency * time_s)
+        displacement += phasor.imag
+        velocity += (2j * np.pi * frequency * phasor).imag
+    return displacement, velocity

@@ -9,9 +9,10 @@ from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import (
     assemble, DOF_COUNT, DOF_INDEX, HUB_DOFS, SystemMatrices)
 from railvib_ros.model.integrator import (
-    HertzNewmark, linear_propagator, LinearPropagator, WHEEL_COUNT)
+    HertzNewmark, linear_propagator, LinearPropagator, rail_weights, step_window, WHEEL_COUNT)
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
+from railvib_ros.model.reconstruction import kernel
 
 _HUB_ACCEL = 2 * DOF_COUNT + HUB_DOFS
 FLOOR_POINT_NAMES = ('car_floor_front', 'car_floor_centre', 'car_floor_rear')
@@ -70,21 +71,44 @@ class RunResult:
 class VehicleSimulator:
     """The 25-DOF model stepped at a fixed output step, starting in static equilibrium.
 
-    Each :meth:`step` takes the rail heights under the 8 wheels at the end of the step (m, up
-    positive, in WHEEL_NAMES order); in between sub-steps the rail height is interpolated
-    linearly from the previous step's input. The run starts at rest on a level rail (r = 0).
+    Rail samples go in with :meth:`push` (the 8 rail heights under the wheels, m, up positive,
+    in WHEEL_NAMES order; ``input_samples_per_step`` of them per output step). Between its
+    samples the rail is continued by the settings' reconstruction, which needs
+    :attr:`lookahead_steps` pushes of look-ahead: the step that ends at a sample is taken once
+    the samples after it have arrived. Sample k is the rail at the end of step k + 1; before
+    the first sample the rail is level at the start height (0, or :meth:`start_on_rail`'s).
     """
 
-    def __init__(self, *, params: VehicleParameters, settings: SimulationSettings) -> None:
+    def __init__(self, *, params: VehicleParameters, settings: SimulationSettings,
+                 input_samples_per_step: int = 1) -> None:
         if (settings.integrator is Integrator.EXACT
                 and settings.contact_model is ContactModel.HERTZ):
             raise ParameterRangeError(
                 'the exact propagator is linear: use integrator newmark with contact hertz')
+        uses_substeps = (settings.integrator is Integrator.NEWMARK
+                         or settings.contact_model is ContactModel.HERTZ)
+        if input_samples_per_step < 1 or (uses_substeps
+                                          and settings.substeps % input_samples_per_step):
+            raise ParameterRangeError(
+                f'input samples per step must be >= 1 and divide the sub-steps '
+                f'({settings.substeps}), got {input_samples_per_step}')
         self._settings = settings
+        self._rail = kernel(settings.rail_reconstruction)
+        self._per_step = input_samples_per_step
+        self._window = step_window(self._rail, input_samples_per_step)
+        self._lookahead_steps = -(-self._rail.lookahead // input_samples_per_step)
+        self._substep_weights = rail_weights(
+            self._rail, input_samples_per_step,
+            np.arange(1, settings.substeps + 1) * input_samples_per_step / settings.substeps)
         self._state = np.zeros(3 * DOF_COUNT)
         self._last_rail = np.zeros(WHEEL_COUNT)
-        # [X, r⁻, r_1 … r_n]: the operand of the linear step, reused every step
-        self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * (settings.substeps + 1))
+        # rail samples from the window start of the next step on; the first history + 1 rows
+        # are the level rail before the first sample
+        self._samples = np.zeros((self._window + 2 * input_samples_per_step, WHEEL_COUNT))
+        self._sample_count = self._rail.history + 1
+        self._pushed = 0
+        # [X, window]: the operand of the linear step, reused every step
+        self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
         self._step_index = 0
         self._install(self.compile(params))
 
@@ -99,7 +123,8 @@ class VehicleSimulator:
         if settings.contact_model is ContactModel.LINEAR:
             linear = linear_propagator(matrices, output_step_s=settings.output_step_s,
                                        substeps=settings.substeps,
-                                       exact=settings.integrator is Integrator.EXACT)
+                                       integrator=settings.integrator, rail=self._rail,
+                                       input_samples_per_step=self._per_step)
             return CompiledModel(params=params, matrices=matrices, linear=linear, hertz=None)
         return CompiledModel(params=params, matrices=matrices, linear=None,
                              hertz=HertzNewmark(matrices=matrices,
@@ -138,6 +163,11 @@ class VehicleSimulator:
     def settings(self) -> SimulationSettings:
         """The integration settings."""
         return self._settings
+
+    @property
+    def lookahead_steps(self) -> int:
+        """Pushes by which a step's result trails its end sample (the reconstruction's)."""
+        return self._lookahead_steps
 
     @property
     def time_s(self) -> float:
@@ -188,13 +218,14 @@ class VehicleSimulator:
         """Put the vehicle at rest in static equilibrium on the given 8 rail heights (m).
 
         Solves K_s q = Sᵀ(P(δ0 + r − S q) − P0) by Newton's method (one iteration for linear
-        contact). Only valid before the first step.
+        contact), and takes the rail as level at these heights before the first sample. Only
+        valid before the first :meth:`push`.
 
         Raises:
-            RuntimeError: after the first step, or if Newton does not converge.
+            RuntimeError: after the first push, or if Newton does not converge.
         """
-        if self._step_index:
-            raise RuntimeError('start_on_rail is only valid before the first step')
+        if self._pushed:
+            raise RuntimeError('start_on_rail is only valid before the first push')
         m = self._matrices
         rail = np.asarray(rail_heights_m, dtype=float)
         q = np.zeros(DOF_COUNT)
@@ -219,6 +250,38 @@ class VehicleSimulator:
         self._state[:] = 0.0
         self._state[:DOF_COUNT] = q
         self._last_rail = rail.copy()
+        self._samples[:self._sample_count] = rail
+
+    def resume(self, *, displacement: np.ndarray, velocity: np.ndarray,
+               rail_history_m: np.ndarray) -> None:
+        """Start from a given motion instead of rest: q, q̇ and the rail before the first push.
+
+        Args:
+            displacement, velocity: the 25 DOF displacements (from static equilibrium) and
+                velocities at the start.
+            rail_history_m: (:attr:`history_samples`, 8) rail samples up to and including
+                the start instant, oldest first.
+
+        Raises:
+            RuntimeError: after the first push.
+            ValueError: for arrays of the wrong shape.
+        """
+        if self._pushed:
+            raise RuntimeError('resume is only valid before the first push')
+        history = np.asarray(rail_history_m, dtype=float)
+        if history.shape != (self._rail.history + 1, WHEEL_COUNT):
+            raise ValueError(f'rail history must be ({self._rail.history + 1}, 8), '
+                             f'got {history.shape}')
+        self._state[:DOF_COUNT] = displacement
+        self._state[DOF_COUNT:2 * DOF_COUNT] = velocity
+        self._samples[:self._sample_count] = history
+        self._last_rail = history[-1].copy()
+        self._state[2 * DOF_COUNT:] = self._equilibrium_acceleration()
+
+    @property
+    def history_samples(self) -> int:
+        """Rail samples up to the start instant that :meth:`resume` takes."""
+        return self._rail.history + 1
 
     def _equilibrium_acceleration(self) -> np.ndarray:
         """q̈ = M⁻¹(Sᵀ(P − P0) − K_s q − C q̇) at the current state and last rail input."""
@@ -234,43 +297,49 @@ class VehicleSimulator:
         contact = self._matrices.contact
         return contact.force_n(contact.static_compression_m + rail_m - hub_m)
 
-    def step(self, rail_heights_m: np.ndarray) -> StepResult:
-        """Advance one output step; return the outputs at its end.
+    def push(self, rail_heights_m: np.ndarray) -> StepResult | None:
+        """Add the next rail samples; return the step they complete, if any.
 
         Args:
-            rail_heights_m: the 8 rail heights at the end of the step (m), interpolated
-                linearly from the previous step's across the sub-steps; or an (n, 8) array,
-                one row per sub-step end, for input sampled at the sub-step rate. The caller
-                guarantees finite values (the ROS nodes drop non-finite messages first).
+            rail_heights_m: the 8 rail heights of the next sample (m), or an
+                (input_samples_per_step, 8) array of the next samples. The caller guarantees
+                finite values (the ROS nodes drop non-finite messages first).
+
+        Returns:
+            The outputs of the step that this push completes the look-ahead of, or ``None``
+            during the first :attr:`lookahead_steps` pushes.
         """
-        rail = np.asarray(rail_heights_m, dtype=float)
-        previous = self._last_rail
-        end_rail = rail if rail.ndim == 1 else rail[-1]
+        rows = np.asarray(rail_heights_m, dtype=float).reshape(-1, WHEEL_COUNT)
+        if rows.shape[0] != self._per_step:
+            raise ValueError(f'push takes {self._per_step} sample(s) of 8 heights, '
+                             f'got {rows.shape[0]}')
+        self._pushed += 1
+        count = self._sample_count
+        self._samples[count:count + self._per_step] = rows
+        self._sample_count = count + self._per_step
+        if self._sample_count < self._window:
+            return None
+        result = self._step(self._samples[:self._window])
+        self._samples[:self._sample_count - self._per_step] = self._samples[
+            self._per_step:self._sample_count]
+        self._sample_count -= self._per_step
+        return result
+
+    def _step(self, window: np.ndarray) -> StepResult:
         if self._linear is not None:
             operand = self._step_operand
             operand[:3 * DOF_COUNT] = self._state
-            operand[3 * DOF_COUNT:3 * DOF_COUNT + WHEEL_COUNT] = previous
-            if rail.ndim == 1:
-                operand[3 * DOF_COUNT + WHEEL_COUNT:3 * DOF_COUNT + 2 * WHEEL_COUNT] = rail
-                self._state = self._linear.interpolated_step @ operand[
-                    :3 * DOF_COUNT + 2 * WHEEL_COUNT]
-            else:
-                operand[3 * DOF_COUNT + WHEEL_COUNT:] = rail.ravel()
-                self._state = self._linear.per_substep_step @ operand
-            hub = self._state[HUB_DOFS]
-            force = self._static_load_n + self._tangent_n_per_m * (end_rail - hub)
+            operand[3 * DOF_COUNT:] = window.ravel()
+            self._state = self._linear.step_matrix @ operand
+            end_rail = self._linear.end_weights @ window
+            force = self._static_load_n + self._tangent_n_per_m * (end_rail - self._state[HUB_DOFS])
             lost = force <= 0.0
         else:
-            substeps = self._settings.substeps
-            for index in range(1, substeps + 1):
-                if rail.ndim == 1:
-                    weight = index / substeps
-                    sub_rail = (1.0 - weight) * previous + weight * rail
-                else:
-                    sub_rail = rail[index - 1]
+            for sub_rail in self._substep_weights @ window:
                 self._state, solution = self._hertz.step(self._state, sub_rail)
+            end_rail = sub_rail
             force, lost = solution.force_n, solution.lost
-        self._last_rail = end_rail.copy()
+        self._last_rail = end_rail
         self._step_index += 1
         return StepResult(time_s=self.time_s,
                           hub_acceleration_m_per_s2=self._state[_HUB_ACCEL],
@@ -278,21 +347,28 @@ class VehicleSimulator:
                           floor_acceleration_m_per_s2=self._floor_map @ self._state[
                               2 * DOF_COUNT:])
 
-    def run(self, rail_heights_m: np.ndarray) -> RunResult:
-        """Step through (N, 8) or (N, n, 8) rail heights (see :meth:`step`); return (N, 8)."""
+    def run(self, rail_heights_m: np.ndarray, *, flush: bool = True) -> RunResult:
+        """Push (N, 8) or (N, input_samples_per_step, 8) rail samples; return their steps.
+
+        With ``flush`` the run ends there: the steps still waiting for look-ahead are taken
+        with the rail held at the last sample (a level continuation), so N steps come back.
+        Without it the steps whose look-ahead is still missing stay pending for the next
+        :meth:`push` or :meth:`run` (as in a stream), and fewer may come back.
+        """
         rail_heights_m = np.asarray(rail_heights_m, dtype=float)
-        count = rail_heights_m.shape[0]
-        time_s = np.empty(count)
-        accel = np.empty((count, WHEEL_COUNT))
-        force = np.empty((count, WHEEL_COUNT))
-        lost = np.empty((count, WHEEL_COUNT), dtype=bool)
-        floor = np.empty((count, len(FLOOR_POINT_NAMES)))
-        for index in range(count):
-            result = self.step(rail_heights_m[index])
-            time_s[index] = result.time_s
-            accel[index] = result.hub_acceleration_m_per_s2
-            force[index] = result.contact_force_n
-            lost[index] = result.contact_lost
-            floor[index] = result.floor_acceleration_m_per_s2
-        return RunResult(time_s=time_s, hub_acceleration_m_per_s2=accel, contact_force_n=force,
-                         contact_lost=lost, floor_acceleration_m_per_s2=floor)
+        held = rail_heights_m[-1].reshape(-1, WHEEL_COUNT)[-1]
+        padding = np.broadcast_to(held, (self._lookahead_steps if flush else 0,)
+                                  + rail_heights_m.shape[1:])
+        results = [result for samples in (rail_heights_m, padding)
+                   for result in map(self.push, samples) if result is not None]
+        return RunResult(
+            time_s=np.array([r.time_s for r in results]),
+            hub_acceleration_m_per_s2=np.array([r.hub_acceleration_m_per_s2 for r in results]
+                                               ).reshape(-1, WHEEL_COUNT),
+            contact_force_n=np.array([r.contact_force_n for r in results]
+                                     ).reshape(-1, WHEEL_COUNT),
+            contact_lost=np.array([r.contact_lost for r in results],
+                                  dtype=bool).reshape(-1, WHEEL_COUNT),
+            floor_acceleration_m_per_s2=np.array(
+                [r.floor_acceleration_m_per_s2 for r in results]).reshape(
+                    -1, len(FLOOR_POINT_NAMES)))

@@ -1,10 +1,13 @@
 """Mapping one rail profile, sampled at the front axle, to the rail height under each wheel.
 
 Axle j runs ``offset_j`` metres behind the front axle (2·l1, 2·l2, 2·l2 + 2·l1), so it meets
-the profile the front axle met ``offset_j / speed`` seconds earlier. Behind the first sample
-of the stream the rail is taken as level at the first sample's height, so a run that starts
-in static equilibrium on the first rail heights (``VehicleSimulator.start_on_rail``) starts
-without a jump, wherever the stream begins.
+the profile the front axle met ``offset_j / speed`` seconds earlier. Between the samples the
+profile is continued by the same reconstruction the integrator uses
+(:mod:`railvib_ros.model.reconstruction`; a wheel exactly at a sample takes the sample); the
+trailing axles are metres behind the newest sample, so their look-ahead is always there.
+Behind the first sample of the stream the rail is taken as level at the first sample's height,
+so a run that starts in static equilibrium on the first rail heights
+(``VehicleSimulator.start_on_rail``) starts without a jump, wherever the stream begins.
 """
 from __future__ import annotations
 
@@ -12,6 +15,9 @@ import numpy as np
 
 from railvib_ros.model.assembly import axle_offsets_m, AXLE_COUNT
 from railvib_ros.model.parameters import VehicleParameters
+from railvib_ros.model.reconstruction import ReconstructionKernel
+
+_AT_SAMPLE = 1e-9  # a query this close (in sample intervals) to a sample takes the sample
 
 
 def trailing_distances_m(params: VehicleParameters) -> np.ndarray:
@@ -23,13 +29,16 @@ def trailing_distances_m(params: VehicleParameters) -> np.ndarray:
 class WheelInputBuffer:
     """History of the front-axle profile samples, queried at every axle's track position.
 
-    Samples are pushed in increasing track position; :meth:`heights_at` interpolates the
-    left and right rail linearly between samples and returns the 8 wheel inputs in
+    Samples are pushed in increasing track position; :meth:`heights_at` reconstructs the
+    left and right rail between samples with ``rail`` and returns the 8 wheel inputs in
     WHEEL_NAMES order (axle1_left, axle1_right, axle2_left, …).
     """
 
-    def __init__(self, *, trailing_m: np.ndarray, capacity: int = 1 << 16) -> None:
+    def __init__(self, *, trailing_m: np.ndarray, rail: ReconstructionKernel,
+                 capacity: int = 1 << 16) -> None:
         self._trailing_m = np.asarray(trailing_m, dtype=float)
+        self._rail = rail
+        self._offsets = np.arange(-rail.history, rail.lookahead + 2)
         self._span_m = float(self._trailing_m.max())
         self._positions = np.empty(capacity)
         self._left = np.empty(capacity)
@@ -57,6 +66,7 @@ class WheelInputBuffer:
         newest = self._positions[self._end - 1]
         keep_from = int(np.searchsorted(self._positions[self._start:self._end],
                                         newest - self._span_m, side='right')) - 1
+        keep_from -= self._rail.history
         start = self._start + max(keep_from, 0)
         count = self._end - start
         if count >= self._positions.shape[0]:
@@ -68,21 +78,36 @@ class WheelInputBuffer:
     def heights_at(self, front_position_m: float) -> np.ndarray:
         """Rail heights under the 8 wheels when the front axle is at ``front_position_m``."""
         positions = self._positions[self._start:self._end]
+        last = len(positions) - 1
         query = front_position_m - self._trailing_m
+        start = np.clip(np.searchsorted(positions, query, side='right') - 1, 0, max(last - 1, 0))
+        spacing = positions[np.minimum(start + 1, last)] - positions[start]
+        fraction = np.divide(query - positions[start], spacing,
+                             out=np.zeros_like(query), where=spacing > 0)
+        fraction = np.clip(fraction, 0.0, 1.0)
+        at_start = fraction < _AT_SAMPLE
+        at_end = fraction > 1.0 - _AT_SAMPLE
+        weights = self._rail.weights_at(fraction)
+        weights[at_start | at_end] = 0.0
+        window = np.clip(start[:, None] + self._offsets, 0, last)
+        exact = np.where(at_end, np.minimum(start + 1, last), start)
         heights = self._heights
-        heights[0::2] = np.interp(query, positions, self._left[self._start:self._end])
-        heights[1::2] = np.interp(query, positions, self._right[self._start:self._end])
+        for side, values in enumerate((self._left[self._start:self._end],
+                                       self._right[self._start:self._end])):
+            smooth = np.einsum('aw,aw->a', weights, values[window])
+            heights[side::2] = np.where(at_start | at_end, values[exact], smooth)
         return heights.copy()
 
 
 def wheel_inputs_from_samples(params: VehicleParameters, positions_m: np.ndarray,
-                              left_m: np.ndarray, right_m: np.ndarray) -> np.ndarray:
+                              left_m: np.ndarray, right_m: np.ndarray, *,
+                              rail: ReconstructionKernel) -> np.ndarray:
     """Rail heights (N, 8) under each wheel for front-axle profile samples (N each).
 
     Step k has the front axle at ``positions_m[k]``; this is the same mapping the simulator
     node applies to the live stream, sample by sample.
     """
-    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params))
+    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params), rail=rail)
     heights = np.empty((len(positions_m), 2 * AXLE_COUNT))
     for index, (position, left, right) in enumerate(zip(positions_m, left_m, right_m)):
         buffer.push(position, left, right)

@@ -29,8 +29,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import WHEEL_NAMES
-from railvib_ros.model.parameters import ContactModel, Integrator
 from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, WheelInputBuffer
 from railvib_ros.nodes.common import (
@@ -56,10 +56,14 @@ SPECS = (
     ParameterSpec('vehicle_config_file', str, 'vehicle YAML ("" = the package\'s own)'),
     ParameterSpec('pacing', str, 'realtime: locked to the wall clock; lockstep: one step '
                   'per input sample', choices=('realtime', 'lockstep')),
+    ParameterSpec('scheme', str, 'named scheme of vehicle.yaml, e.g. paper ("" = the '
+                  'accurate defaults)'),
     ParameterSpec('substeps', int, 'model sub-steps per 1 ms output step (0 = vehicle.yaml)',
                   low=0, high=100),
     ParameterSpec('input_samples_per_step', int, 'stream samples per output step: 1 '
-                  '(interpolated over the sub-steps) or equal to substeps', low=1, high=100),
+                  'or equal to substeps (a stream at the sub-step rate)', low=1, high=100),
+    ParameterSpec('rail_reconstruction', str, 'the rail between its samples ("" = '
+                  'vehicle.yaml)', choices=('', 'quintic_spline', 'linear')),
     ParameterSpec('contact_model', str, 'wheel-rail contact ("" = vehicle.yaml)',
                   choices=('', 'linear', 'hertz')),
     ParameterSpec('integrator', str, 'time integrator ("" = vehicle.yaml)',
@@ -100,14 +104,10 @@ class VehicleSimulatorNode(Node):
         values = declare_parameters(self, SPECS, node_defaults(NODE_NAME))
         config = load_vehicle_config(values['vehicle_config_file'] or None)
         params = config.preset(values['vehicle_preset'] or None)
-        changes: dict[str, object] = {}
-        if values['substeps']:
-            changes['substeps'] = values['substeps']
-        if values['contact_model']:
-            changes['contact_model'] = ContactModel(values['contact_model'])
-        if values['integrator']:
-            changes['integrator'] = Integrator(values['integrator'])
-        settings = dataclasses.replace(config.simulation, **changes)
+        settings = config.settings(scheme=values['scheme'], substeps=values['substeps'],
+                                   contact_model=values['contact_model'],
+                                   integrator=values['integrator'],
+                                   rail_reconstruction=values['rail_reconstruction'])
         live = declare_parameters(self, LIVE_SPECS, {
             STIFFNESS: params.elastic_layer_stiffness_n_per_m,
             DAMPING: params.elastic_layer_damping_n_s_per_m})
@@ -117,20 +117,24 @@ class VehicleSimulatorNode(Node):
         if per_step not in (1, settings.substeps):
             raise ConfigError(f'{NODE_NAME}: parameter input_samples_per_step: must be 1 or '
                               f'equal to substeps ({settings.substeps}), got {per_step}')
-        self._simulator = VehicleSimulator(params=params, settings=settings)
+        self._simulator = VehicleSimulator(params=params, settings=settings,
+                                           input_samples_per_step=per_step)
         self._target_params = params  # what the last accepted parameter change asked for
         self._specs = {spec.name: spec for spec in SPECS + LIVE_SPECS}
         self._lockstep = values['pacing'] == 'lockstep'
         self._samples_per_step = per_step
         self._step_s = settings.output_step_s
         self._max_catch_up_s = values['max_catch_up_s']
-        self._buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params))
+        self._buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params),
+                                        rail=kernel(settings.rail_reconstruction))
         self._monitor = StreamMonitor()
         self._queue: collections.deque = collections.deque(
             maxlen=None if self._lockstep else int(values['max_queue_s'] / self._step_s
                                                    * per_step))
         self._condition = threading.Condition()
         self._pending_model = None
+        self._first_push = True
+        self._starved_pushes: collections.deque = collections.deque()
         self._stop = threading.Event()
         self._counters = LoopCounters()
         self._make_publishers(values)
@@ -302,12 +306,17 @@ class VehicleSimulatorNode(Node):
             heights = self._buffer.heights_at(samples[0][0])
         else:
             heights = np.array([self._buffer.heights_at(s[0]) for s in samples])
-        if self._simulator.step_index == 0:
+        if self._first_push:
             # the stream may begin anywhere: start at rest on the first rail heights
+            self._first_push = False
             self._simulator.start_on_rail(heights if heights.ndim == 1 else heights[0])
-        result = self._simulator.step(heights)
+        # the step completed by this push is the one lookahead_steps pushes back
+        self._starved_pushes.append(waited)
+        result = self._simulator.push(heights)
+        if result is None:
+            return
         self._counters.steps += 1
-        self._publish(result, starved=waited)
+        self._publish(result, starved=self._starved_pushes.popleft())
 
     def _publish(self, result, *, starved: bool) -> None:
         simulator = self._simulator

@@ -20,3 +20,8 @@ def physical(vehicle_config: VehicleConfig) -> VehicleParameters:
 @pytest.fixture(scope='session')
 def settings(vehicle_config: VehicleConfig) -> SimulationSettings:
     return vehicle_config.simulation
+
+
+@pytest.fixture(scope='session')
+def hertz_settings(vehicle_config: VehicleConfig) -> SimulationSettings:
+    return vehicle_config.scheme('hertz')

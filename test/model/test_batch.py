@@ -25,7 +25,9 @@ def _rail(steps: int, substeps: int) -> np.ndarray:
 
 def _single(physical, settings, ks3, rail):
     return VehicleSimulator(params=physical.with_elastic_layer(stiffness_n_per_m=ks3),
-                            settings=settings).run(rail)
+                            settings=settings,
+                            input_samples_per_step=1 if rail.ndim == 2 else rail.shape[1]
+                            ).run(rail)
 
 
 @pytest.mark.parametrize('integrator', [Integrator.NEWMARK, Integrator.EXACT])

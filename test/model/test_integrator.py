@@ -1,22 +1,17 @@
-"""Newmark-β and the exact propagator against textbook, closed-form and conservation checks."""
+"""The propagators against a textbook case, closed forms and an independent ODE solver."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.integrate
 
-from railvib_ros.model.assembly import assemble, DOF_COUNT, HUB_DOFS
+from railvib_ros.model.assembly import assemble, DOF_COUNT
 from railvib_ros.model.integrator import (
-    compose_substeps, exact_transition, interpolation_matrix, linear_propagator,
-    newmark_transition)
-from railvib_ros.model.reference import harmonic_rail_response
-
-# smooth rail input: 20 Hz sine, left/right amplitudes differ so roll is excited too
-FREQUENCY_HZ = 20.0
-AMPLITUDES_M = np.array([1e-4, 0.5e-4] * 4)
+    newmark_polynomial_transition, newmark_transition, polynomial_hold_transition)
 
 
 def test_textbook_two_dof_case():
-    # Bathe, Finite Element Procedures, Example 9.4 (trapezoidal rule), via DESIGN.md §6:
+    # Bathe, Finite Element Procedures (1996), Example 9.4 (trapezoidal rule, Δt = 0.28):
     # u(step 1) ≈ [0.00673, 0.364], u(step 12) ≈ [1.40, 2.31]
     mass = np.diag([2.0, 1.0])
     stiffness = np.array([[6.0, -2.0], [-2.0, 4.0]])
@@ -32,81 +27,74 @@ def test_textbook_two_dof_case():
     np.testing.assert_allclose(history[11], [1.40, 2.31], rtol=5e-3)
 
 
-def _run(propagator, rail):
-    state = np.zeros(propagator.transition.shape[0])
-    previous = np.zeros(rail.shape[1])
-    accel = np.empty_like(rail)
-    for index, current in enumerate(rail):
-        state = propagator.transition @ state + propagator.interpolated_inputs @ np.concatenate(
-            [previous, current])
-        accel[index] = state[2 * DOF_COUNT + HUB_DOFS]
-        previous = current
-    return accel
+def test_polynomial_hold_of_single_oscillator_ramp():
+    # m ẍ + k x = k r with r = t/h over one step, from rest: x(h) = 1 − sin(ωh)/(ωh) and
+    # ẋ(h) = (1 − cos ωh)/h — the ramp response of an undamped oscillator (closed form)
+    mass, stiffness, h = np.array([[2.0]]), np.array([[50.0]]), 0.1
+    transition, gammas = polynomial_hold_transition(mass, stiffness, np.zeros((1, 1)),
+                                                    stiffness, h, degree=1)
+    omega = 5.0
+    assert gammas[1][0, 0] == pytest.approx(1 - np.sin(omega * h) / (omega * h), rel=1e-12)
+    assert gammas[1][1, 0] == pytest.approx((1 - np.cos(omega * h)) / h, rel=1e-12)
+    assert transition.shape == (3, 3)
 
 
-def _sine_rail(output_step_s, duration_s=0.5):
-    times = output_step_s * np.arange(1, int(round(duration_s / output_step_s)) + 1)
-    return AMPLITUDES_M[None, :] * np.sin(2 * np.pi * FREQUENCY_HZ * times)[:, None]
+def _polynomial_rail(coefficients: np.ndarray, h: float):
+    """r(t) = Σ_p c_p (t/h)^p for the 8 wheels (c: (degree + 1, 8))."""
+    return lambda t: (coefficients * ((t / h) ** np.arange(len(coefficients)))[:, None]).sum(0)
 
 
-def test_exact_propagator_matches_closed_form(physical):
-    # the first-order hold is exact for piecewise-linear input, so against the true sine
-    # response only the interpolation error remains: O(h²), 4× smaller per halving
+def test_polynomial_hold_equals_an_independent_ode_solver(physical):
+    # the 25-DOF model over one 1 ms step on a quintic rail polynomial, from a random state:
+    # against scipy's Radau (implicit, rtol 1e-12) on the same ODE, which knows nothing of
+    # matrix exponentials
     matrices = assemble(physical)
-    errors = []
-    for step in (1e-3, 5e-4, 2.5e-4):
-        rail = _sine_rail(step)
-        propagator = linear_propagator(matrices, output_step_s=step, substeps=1, exact=True)
-        reference = harmonic_rail_response(matrices, frequency_hz=FREQUENCY_HZ,
-                                           amplitudes_m=AMPLITUDES_M, output_step_s=step,
-                                           step_count=len(rail))
-        errors.append(np.max(np.abs(_run(propagator, rail) - reference)))
-    ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert np.all((ratios > 3.5) & (ratios < 4.5)), (errors, ratios)
+    k_h = matrices.contact.tangent_stiffness_n_per_m
+    load_map = k_h * matrices.contact_selection.T
+    h = 1e-3
+    rng = np.random.default_rng(3)
+    coefficients = rng.normal(size=(6, 8)) * 1e-5
+    rail = _polynomial_rail(coefficients, h)
+    transition, gammas = polynomial_hold_transition(matrices.mass, matrices.stiffness,
+                                                    matrices.damping, load_map, h, degree=5)
+    start = np.concatenate([rng.normal(size=2 * DOF_COUNT) * 1e-6, np.zeros(DOF_COUNT)])
+    ours = transition @ start + np.einsum('psm,pm->s', gammas, coefficients)
+    inverse_mass = 1.0 / np.diag(matrices.mass)
+
+    def derivative(t, x):
+        q, v = x[:DOF_COUNT], x[DOF_COUNT:]
+        return np.concatenate([v, inverse_mass * (load_map @ rail(t) - matrices.stiffness @ q
+                                                  - matrices.damping @ v)])
+
+    solution = scipy.integrate.solve_ivp(derivative, (0.0, h), start[:2 * DOF_COUNT],
+                                         method='Radau', rtol=1e-12, atol=1e-20)
+    end = solution.y[:, -1]
+    scale = np.abs(end).max()
+    np.testing.assert_allclose(ours[:2 * DOF_COUNT], end, rtol=0, atol=1e-7 * scale)
+    accel = derivative(h, end)[DOF_COUNT:]
+    np.testing.assert_allclose(ours[2 * DOF_COUNT:], accel, rtol=0,
+                               atol=1e-7 * np.abs(accel).max())
 
 
-def test_newmark_converges_to_exact_at_second_order(physical):
-    # Newmark sub-steps vs the exact propagator of the same system and the same
-    # piecewise-linear input: error falls ~4× per halving of the step (2nd order)
-    matrices = assemble(physical)
-    rail = _sine_rail(1e-3)
-    exact = _run(linear_propagator(matrices, output_step_s=1e-3, substeps=1, exact=True), rail)
-    errors = []
-    for substeps in (8, 16, 32):
-        newmark = _run(linear_propagator(matrices, output_step_s=1e-3, substeps=substeps,
-                                         exact=False), rail)
-        errors.append(np.max(np.abs(newmark - exact)))
-    ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert np.all((ratios > 3.6) & (ratios < 4.4)), (errors, ratios)
-
-
-@pytest.mark.parametrize('exact', [False, True])
-def test_composed_substeps_equal_explicit_loop(physical, exact):
+def test_newmark_converges_at_second_order_on_a_smooth_rail(physical):
+    # on the same polynomial rail, Newmark sub-steps approach the exact map ~4× per halving
+    # (second order, Hughes, The Finite Element Method (1987), §9.1)
     matrices = assemble(physical)
     load_map = matrices.contact.tangent_stiffness_n_per_m * matrices.contact_selection.T
-    if exact:
-        transition, pair = exact_transition(matrices.mass, matrices.stiffness,
-                                            matrices.damping, load_map, 1e-4)
-    else:
-        transition, input_map = newmark_transition(matrices.mass, matrices.stiffness,
-                                                   matrices.damping, load_map, 1e-4)
-        pair = np.hstack([np.zeros_like(input_map), input_map])
-    composed, per_substep = compose_substeps(transition, pair, 10)
-    rng = np.random.default_rng(1)
-    rails = rng.normal(size=(11, 8)) * 1e-4       # r_0 … r_10
-    state = rng.normal(size=3 * DOF_COUNT) * 1e-6
-    looped = state.copy()
-    for index in range(1, 11):
-        looped = transition @ looped + pair @ np.concatenate([rails[index - 1], rails[index]])
-    scale = np.max(np.abs(looped))
-    np.testing.assert_allclose(composed @ state + per_substep @ rails.ravel(), looped,
-                               rtol=1e-9, atol=1e-12 * scale)
-    # interpolated input is the special case r_k = (1 − k/10)·r_0 + (k/10)·r_10
-    ramp = np.linspace(0.0, 1.0, 11)[:, None]
-    interpolated = (1 - ramp) * rails[0] + ramp * rails[10]
-    np.testing.assert_allclose(
-        per_substep @ interpolation_matrix(10, 8) @ np.concatenate([rails[0], rails[10]]),
-        per_substep @ interpolated.ravel(), rtol=1e-12, atol=1e-15)
+    coefficients = np.random.default_rng(5).normal(size=(6, 8)) * 1e-5
+    coefficients[0] = 0.0   # r(0) = 0: the rest state's zero acceleration is consistent
+    exact_t, exact_g = polynomial_hold_transition(matrices.mass, matrices.stiffness,
+                                                  matrices.damping, load_map, 1e-3, 5)
+    exact = np.einsum('psm,pm->s', exact_g, coefficients)[:2 * DOF_COUNT]
+    errors = []
+    for substeps in (8, 16, 32):
+        _, gammas = newmark_polynomial_transition(matrices.mass, matrices.stiffness,
+                                                  matrices.damping, load_map, 1e-3,
+                                                  substeps, 5)
+        newmark = np.einsum('psm,pm->s', gammas, coefficients)[:2 * DOF_COUNT]
+        errors.append(np.abs(newmark - exact).max())
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all((ratios > 3.6) & (ratios < 4.4)), (errors, ratios)
 
 
 def test_undamped_free_vibration_conserves_energy(physical):
@@ -129,15 +117,3 @@ def test_undamped_free_vibration_conserves_energy(physical):
         state = transition @ state
         worst = max(worst, abs(energy(state) - initial) / initial)
     assert worst < 1e-9
-
-
-def test_exact_transition_of_single_oscillator():
-    # m ẍ + k x = k r with r ramping 0 → 1 over one step: x(h) = (h - sin(ωh)/ω)/h
-    # (the ramp response of an undamped oscillator, exact)
-    mass, stiffness, h = np.array([[2.0]]), np.array([[50.0]]), 0.1
-    transition, pair = exact_transition(mass, stiffness, np.zeros((1, 1)), stiffness, h)
-    omega = 5.0
-    state = pair @ np.array([0.0, 1.0])
-    assert state[0] == pytest.approx((h - np.sin(omega * h) / omega) / h, rel=1e-12)
-    assert state[1] == pytest.approx((1 - np.cos(omega * h)) / h, rel=1e-12)
-    assert transition.shape == (3, 3)

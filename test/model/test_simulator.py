@@ -18,10 +18,14 @@ def _sine(amplitude_m, count, frequency_hz=20.0, step_s=1e-3):
         2 * np.pi * frequency_hz * times)[:, None]
 
 
+def _with_contact(settings, hertz_settings, contact):
+    return settings if contact is ContactModel.LINEAR else hertz_settings
+
+
 @pytest.mark.parametrize('contact', list(ContactModel))
-def test_flat_track_stays_in_static_equilibrium(physical, settings, contact):
+def test_flat_track_stays_in_static_equilibrium(physical, settings, hertz_settings, contact):
     sim = VehicleSimulator(params=physical,
-                           settings=dataclasses.replace(settings, contact_model=contact))
+                           settings=_with_contact(settings, hertz_settings, contact))
     result = sim.run(np.zeros((20000, 8)))  # 20 s on a level rail
     assert np.max(np.abs(result.hub_acceleration_m_per_s2)) < 1e-9
     np.testing.assert_allclose(result.contact_force_n, 77420.0, rtol=1e-12)  # P0, eq. 16
@@ -31,21 +35,22 @@ def test_flat_track_stays_in_static_equilibrium(physical, settings, contact):
 
 def test_live_stiffness_change_keeps_state_continuous(physical, settings):
     rail = _sine(1e-4, 1000)
+    rail[450:520] = rail[450]  # level there: the reconstructed rail at step 494 is rail[450]
     sim = VehicleSimulator(params=physical, settings=settings)
-    sim.run(rail[:500])
+    sim.run(rail[:500], flush=False)
     q, v = sim.displacement, sim.velocity
     sim.set_elastic_layer(stiffness_n_per_m=2e8)
     np.testing.assert_array_equal(sim.displacement, q)
     np.testing.assert_array_equal(sim.velocity, v)
     # the acceleration is re-derived from the new equations of motion
     m = sim.matrices
-    force = m.contact.tangent_stiffness_n_per_m * (rail[499] - q[HUB_DOFS])
+    force = m.contact.tangent_stiffness_n_per_m * (rail[450] - q[HUB_DOFS])
     expected = (m.contact_selection.T @ force - m.suspension_stiffness @ q - m.damping @ v
                 ) / np.diag(m.mass)
     np.testing.assert_allclose(sim.acceleration, expected, rtol=1e-9, atol=1e-9)
     changed = sim.run(rail[500:])
     unchanged = VehicleSimulator(params=physical, settings=settings)
-    unchanged.run(rail[:500])
+    unchanged.run(rail[:500], flush=False)
     baseline = unchanged.run(rail[500:])
     difference = np.abs(changed.hub_acceleration_m_per_s2 - baseline.hub_acceleration_m_per_s2)
     assert difference.max() > 0.01 * np.abs(baseline.hub_acceleration_m_per_s2).max()
@@ -63,13 +68,13 @@ def test_bad_stiffness_is_refused_and_state_kept(physical, settings, bad):
     assert sim.params == physical
 
 
-def test_hertz_agrees_with_linear_for_small_irregularity(physical, settings):
+def test_hertz_agrees_with_linear_for_small_irregularity(physical, hertz_settings):
     # 10 µm rail amplitude: relative displacement ≪ δ0 = 75 µm, so the Hertz curve is
     # nearly its tangent; the quadratic term is ~x/(4δ0) of the linear one
     rail = _sine(1e-5, 2000)
-    linear = VehicleSimulator(params=physical, settings=settings).run(rail)
-    hertz = VehicleSimulator(params=physical, settings=dataclasses.replace(
-        settings, contact_model=ContactModel.HERTZ)).run(rail)
+    linear = VehicleSimulator(params=physical, settings=dataclasses.replace(
+        hertz_settings, contact_model=ContactModel.LINEAR)).run(rail)
+    hertz = VehicleSimulator(params=physical, settings=hertz_settings).run(rail)
     scale = np.max(np.abs(linear.hub_acceleration_m_per_s2))
     assert np.max(np.abs(hertz.hub_acceleration_m_per_s2
                          - linear.hub_acceleration_m_per_s2)) < 0.01 * scale
@@ -77,17 +82,16 @@ def test_hertz_agrees_with_linear_for_small_irregularity(physical, settings):
     assert np.max(np.abs(hertz.contact_force_n - linear.contact_force_n)) < 0.01 * dynamic
 
 
-def test_large_dip_makes_wheel_lose_contact(physical, settings):
+def test_large_dip_makes_wheel_lose_contact(physical, hertz_settings):
     # a 2 mm dip over 10 ms under axle 1 left only: the hub cannot follow (δ0 = 75 µm)
     rail = np.zeros((300, 8))
     rail[100:110, 0] = -2e-3
-    sim = VehicleSimulator(params=physical, settings=dataclasses.replace(
-        settings, contact_model=ContactModel.HERTZ, substeps=10))
+    sim = VehicleSimulator(params=physical, settings=hertz_settings)
     result = sim.run(rail)
     assert result.contact_lost[:, 0].any()
     assert np.all(result.contact_force_n >= 0.0)
     np.testing.assert_array_equal(result.contact_force_n[result.contact_lost], 0.0)
-    assert not result.contact_lost[:100].any()
+    assert not result.contact_lost[:90].any()  # the reconstruction looks 7 samples ahead
     assert np.all(np.isfinite(result.hub_acceleration_m_per_s2))
 
 
@@ -95,21 +99,6 @@ def test_exact_integrator_refuses_hertz(physical, settings):
     with pytest.raises(ParameterRangeError, match='exact'):
         VehicleSimulator(params=physical, settings=dataclasses.replace(
             settings, integrator=Integrator.EXACT, contact_model=ContactModel.HERTZ))
-
-
-@pytest.mark.parametrize('contact', list(ContactModel))
-def test_per_substep_input_equals_interpolated_when_linear(physical, settings, contact):
-    # rail sampled at the sub-step rate, here on the straight line between output samples,
-    # must give exactly what the interpolating input path gives
-    changed = dataclasses.replace(settings, substeps=10, contact_model=contact)
-    rail = _sine(1e-5, 200)
-    previous = np.vstack([np.zeros(8), rail[:-1]])
-    ramp = np.arange(1, 11)[None, :, None] / 10
-    per_substep = previous[:, None, :] * (1 - ramp) + rail[:, None, :] * ramp
-    a = VehicleSimulator(params=physical, settings=changed).run(rail)
-    b = VehicleSimulator(params=physical, settings=changed).run(per_substep)
-    np.testing.assert_allclose(b.hub_acceleration_m_per_s2, a.hub_acceleration_m_per_s2,
-                               rtol=1e-9, atol=1e-9)
 
 
 def test_floor_accelerations_follow_car_bounce_and_pitch(physical, settings):
@@ -123,13 +112,13 @@ def test_floor_accelerations_follow_car_bounce_and_pitch(physical, settings):
 
 
 @pytest.mark.parametrize('contact', list(ContactModel))
-def test_start_on_rail_is_static_equilibrium(physical, settings, contact):
+def test_start_on_rail_is_static_equilibrium(physical, settings, hertz_settings, contact):
     # a rail 1 mm up on the left, 0.4 mm on the right, everywhere: the vehicle starts at rest
     # on it and stays there; the contact forces are P0 (the car rolls slightly, the loads
     # stay equal by symmetry of the two sides' stiffnesses)
     rail = np.array([1e-3, 4e-4] * 4)
     sim = VehicleSimulator(params=physical,
-                           settings=dataclasses.replace(settings, contact_model=contact))
+                           settings=_with_contact(settings, hertz_settings, contact))
     sim.start_on_rail(rail)
     result = sim.run(np.tile(rail, (2000, 1)))
     assert np.max(np.abs(result.hub_acceleration_m_per_s2)) < 1e-6

@@ -4,8 +4,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from railvib_ros.model.reconstruction import kernel, Reconstruction
 from railvib_ros.model.wheel_inputs import (
     trailing_distances_m, WheelInputBuffer, wheel_inputs_from_samples)
+
+QUINTIC = kernel(Reconstruction.QUINTIC_SPLINE)
 
 
 def test_trailing_distances(physical):
@@ -13,18 +16,24 @@ def test_trailing_distances(physical):
     np.testing.assert_allclose(trailing_distances_m(physical), [0.0, 2.5, 18.0, 20.5])
 
 
-def test_trailing_axles_see_what_the_front_axle_saw(physical):
-    spacing = 0.02  # 20 m/s at 1 kHz
+@pytest.mark.parametrize('rail, tolerance', [(QUINTIC, 1e-9),
+                                             (kernel(Reconstruction.LINEAR), 1e-3)])
+def test_trailing_axles_see_what_the_front_axle_saw(physical, rail, tolerance):
+    # 22.22 m/s at 1 kHz puts axles 2 and 4 half a sample between samples: the smooth profile
+    # there comes back from the quintic reconstruction to 1e-9 (a linear hold: 1e-3)
+    spacing = 0.02222
     positions = spacing * np.arange(3000)
     left = np.sin(positions)          # any smooth profile, left ≠ right
     right = np.cos(3.0 * positions)
-    heights = wheel_inputs_from_samples(physical, positions, left, right)
+    heights = wheel_inputs_from_samples(physical, positions, left, right, rail=rail)
     for axle, trailing in enumerate(trailing_distances_m(physical)):
         behind = positions - trailing
-        valid = behind >= 0
-        np.testing.assert_allclose(heights[valid, 2 * axle], np.sin(behind[valid]), atol=1e-4)
+        valid = behind >= 10 * spacing
+        np.testing.assert_allclose(heights[valid, 2 * axle], np.sin(behind[valid]),
+                                   atol=tolerance)
         np.testing.assert_allclose(heights[valid, 2 * axle + 1], np.cos(3 * behind[valid]),
-                                   atol=1e-3)
+                                   atol=9 * tolerance)
+        valid = behind >= 0
         # behind the first sample the rail is level at the first sample's height
         np.testing.assert_array_equal(heights[~valid, 2 * axle], left[0])
         np.testing.assert_array_equal(heights[~valid, 2 * axle + 1], right[0])
@@ -32,10 +41,10 @@ def test_trailing_axles_see_what_the_front_axle_saw(physical):
 
 def test_buffer_compacts_without_changing_results(physical):
     trailing = trailing_distances_m(physical)
-    small = WheelInputBuffer(trailing_m=trailing, capacity=2048)
-    positions = 0.02 * np.arange(10000)
+    small = WheelInputBuffer(trailing_m=trailing, rail=QUINTIC, capacity=2048)
+    positions = 0.02222 * np.arange(10000)
     profile = np.sin(0.7 * positions)
-    expected = wheel_inputs_from_samples(physical, positions, profile, -profile)
+    expected = wheel_inputs_from_samples(physical, positions, profile, -profile, rail=QUINTIC)
     for index, position in enumerate(positions):
         small.push(position, profile[index], -profile[index])
         np.testing.assert_array_equal(small.heights_at(position), expected[index])
@@ -43,7 +52,8 @@ def test_buffer_compacts_without_changing_results(physical):
 
 
 def test_buffer_too_small_for_axle_spread(physical):
-    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(physical), capacity=100)
+    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(physical), rail=QUINTIC,
+                              capacity=100)
     with pytest.raises(OverflowError):
         for index in range(200):
             buffer.push(0.02 * index, 0.0, 0.0)

@@ -18,6 +18,7 @@ from std_msgs.msg import Float64MultiArray, String
 from railvib_ros import graph
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import RunResult, VehicleSimulator
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.track.presets import load_track_config
@@ -124,7 +125,7 @@ def offline_run(*, sample_count: int, seed: int | None = None,
     Args:
         sample_count: number of stream samples (``substeps`` of them per 1 ms step).
         seed: track seed override (``None``: the preset's).
-        stiffness_change: (step after which Ks3 changes, new Ks3 in N/m).
+        stiffness_change: (output steps taken before Ks3 changes, new Ks3 in N/m).
         track_preset: track preset (``None``: the default).
         substeps: sub-steps per output step, one stream sample each when > 1.
         chunk_samples: samples per generator message.
@@ -136,18 +137,21 @@ def offline_run(*, sample_count: int, seed: int | None = None,
     stream = synthesizer.stream(start_m=0.0)
     chunks = [stream.next_chunk(chunk_samples) for _ in range(sample_count // chunk_samples)]
     positions, left, right = (np.concatenate([c[i] for c in chunks]) for i in (1, 2, 3))
-    rail = wheel_inputs_from_samples(params, positions, left, right)
+    settings = dataclasses.replace(vehicle.simulation, substeps=substeps)
+    rail = wheel_inputs_from_samples(params, positions, left, right,
+                                     rail=kernel(settings.rail_reconstruction))
     if substeps > 1:
         rail = rail.reshape(-1, substeps, rail.shape[1])
-    simulator = VehicleSimulator(params=params, settings=dataclasses.replace(
-        vehicle.simulation, substeps=substeps))
+    simulator = VehicleSimulator(params=params, settings=settings,
+                                 input_samples_per_step=substeps)
     simulator.start_on_rail(rail[0] if substeps == 1 else rail[0][0])
+    # like the node: no flush, the last steps wait for look-ahead that never comes
     if stiffness_change is None:
-        return simulator.run(rail)
+        return simulator.run(rail, flush=False)
     step, stiffness = stiffness_change
-    first = simulator.run(rail[:step])
+    first = simulator.run(rail[:step + simulator.lookahead_steps], flush=False)
     simulator.set_elastic_layer(stiffness_n_per_m=stiffness)
-    second = simulator.run(rail[step:])
+    second = simulator.run(rail[step + simulator.lookahead_steps:], flush=False)
     return RunResult(*(np.concatenate([a, b]) for a, b in zip(
         (first.time_s, first.hub_acceleration_m_per_s2, first.contact_force_n,
          first.contact_lost, first.floor_acceleration_m_per_s2),
