@@ -21,7 +21,7 @@ seeds: null
 
 duration_s: 10.0          # model time per run
 output_step_s: 0.001      # 1 kHz output; sub-steps = track sample rate x output step (10)
-integrator: newmark       # newmark (the paper's) | exact (matrix exponential)
+integrator: exact         # exact (matrix exponential, the accurate default) | newmark (the paper's)
 
 # Metrics are taken over [analysis_start_s, duration_s]: the rear axle, 20.5 m behind the
 # front one, reaches the start of the faded-in profile after 0.92 s at 22.22 m/s.

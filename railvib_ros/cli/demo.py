@@ -23,6 +23,7 @@ from railvib_ros.cli.common import run_cli
 from railvib_ros.config import config_path, Field, load_yaml, positive, validate
 from railvib_ros.errors import RailvibError
 from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.reconstruction import kernel
 
 PROG = 'demo'
 DEMO_SCHEMA = {
@@ -90,7 +91,11 @@ def _run(arguments: argparse.Namespace) -> int:
     stamp = datetime.now(timezone.utc).strftime('%Y%m%d_%H%M%S')
     out = Path(arguments.output_dir or settings['output_dir']) / stamp
     bag = out / 'bag'
-    steps = int(round(duration_s / load_vehicle_config().simulation.output_step_s))
+    simulation = load_vehicle_config().simulation
+    # the last samples of the stream are the look-ahead of the rail reconstruction: no step
+    # ends there
+    steps = (int(round(duration_s / simulation.output_step_s))
+             - kernel(simulation.rail_reconstruction).lookahead)
     with GraphRunner(log_dir=out / 'logs') as runner:
         context = runner.client_context()
         print(f'ROS domain {runner.domain_id}; logs in {out / "logs"}')

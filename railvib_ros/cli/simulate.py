@@ -3,7 +3,9 @@
 The input CSV has a header and the columns ``position_m,left_m,right_m``: one row per 1 ms
 output step, the track position of the front axle and the left/right rail heights there (m).
 Trailing axles see the same profile at their own positions (level at the first sample's
-height behind it); the run starts at rest in static equilibrium on the first rail heights. The
+height behind it); the run starts at rest in static equilibrium on the first rail heights.
+Between samples the rail is continued by the configured reconstruction; it looks a few samples
+ahead, so for the last steps the rail is held at the last sample. The
 output CSV has ``time_s`` and,
 per wheel, ``hub_accel_<wheel>_m_per_s2``, ``contact_force_<wheel>_n`` and
 ``contact_lost_<wheel>`` (0/1).
@@ -22,6 +24,7 @@ from railvib_ros.cli.common import (
 from railvib_ros.errors import InputFileError
 from railvib_ros.model.assembly import WHEEL_NAMES
 from railvib_ros.model.simulator import RunResult, VehicleSimulator
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 
 INPUT_COLUMNS = ('position_m', 'left_m', 'right_m')
@@ -69,7 +72,8 @@ def write_outputs_csv(path: Path, result: RunResult) -> None:
 def _simulate(arguments: argparse.Namespace) -> int:
     params, settings = simulation_from_arguments(arguments)
     samples = read_profile_csv(Path(arguments.input))
-    rail = wheel_inputs_from_samples(params, samples[:, 0], samples[:, 1], samples[:, 2])
+    rail = wheel_inputs_from_samples(params, samples[:, 0], samples[:, 1], samples[:, 2],
+                                     rail=kernel(settings.rail_reconstruction))
     simulator = VehicleSimulator(params=params, settings=settings)
     simulator.start_on_rail(rail[0])  # at rest on the first rail heights, as the node does
     started = time.perf_counter()
@@ -80,7 +84,7 @@ def _simulate(arguments: argparse.Namespace) -> int:
     print(f'{len(rail)} steps ({result.time_s[-1]:.3f} s model time) in {elapsed_s:.3f} s; '
           f'Ks3 = {params.elastic_layer_stiffness_n_per_m:g} N/m, '
           f'{settings.contact_model.value} contact, {settings.integrator.value}, '
-          f'{settings.substeps} sub-step(s)')
+          f'{settings.substeps} sub-step(s), {settings.rail_reconstruction.value} rail')
     print(f'{"wheel":14s} {"accel min":>10s} {"max":>10s} {"rms":>10s}  '
           f'{"force min":>10s} {"max":>10s}  lost steps')
     for index, wheel in enumerate(WHEEL_NAMES):

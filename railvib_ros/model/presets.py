@@ -10,8 +10,8 @@ from railvib_ros.config import load_preset_file, pick_preset, validate
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import static_equilibrium
 from railvib_ros.model.parameters import (
-    ContactModel, Integrator, Reconstruction, SIMULATION_SCHEMA, SimulationSettings, VEHICLE_SCHEMA,
-    VehicleParameters)
+    ContactModel, Integrator, Reconstruction, SIMULATION_SCHEMA, SimulationSettings,
+    VEHICLE_SCHEMA, VehicleParameters)
 
 VEHICLE_FILE = 'vehicle.yaml'
 _TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'simulation', 'schemes')

@@ -332,7 +332,8 @@ class VehicleSimulator:
             operand[3 * DOF_COUNT:] = window.ravel()
             self._state = self._linear.step_matrix @ operand
             end_rail = self._linear.end_weights @ window
-            force = self._static_load_n + self._tangent_n_per_m * (end_rail - self._state[HUB_DOFS])
+            hub = self._state[HUB_DOFS]
+            force = self._static_load_n + self._tangent_n_per_m * (end_rail - hub)
             lost = force <= 0.0
         else:
             for sub_rail in self._substep_weights @ window:

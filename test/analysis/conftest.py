@@ -21,21 +21,25 @@ def offline_rows() -> np.ndarray:
     params = config.preset('physical')
     simulator = VehicleSimulator(params=params.with_elastic_layer(
         stiffness_n_per_m=KS3_STEPS[0][0]), settings=config.simulation)
-    rows = []
+    rows: list[np.ndarray] = []
+    ends = np.cumsum([count for _, count in KS3_STEPS])
     step = 0
-    for ks3, count in KS3_STEPS:
+    while len(rows) < ends[-1]:
+        # the Ks3 of the step this push completes (the look-ahead delays it a few pushes)
+        ks3 = KS3_STEPS[int(np.searchsorted(ends, len(rows), side='right'))][0]
         if simulator.params.elastic_layer_stiffness_n_per_m != ks3:
             simulator.set_elastic_layer(stiffness_n_per_m=ks3)
-        for _ in range(count):
-            t = (step + 1) * 1e-3
-            rail = 1e-4 * (1 - np.cos(2 * np.pi * 30 * t)) + 2e-6 * np.sin(2 * np.pi * 300 * t)
-            rail = np.full(8, rail) * np.array([1.0, 0.7] * 4)
-            result = simulator.step(rail)
-            rows.append(encode_record(
-                result, step_index=simulator.step_index, stiffness_n_per_m=ks3,
-                damping_n_s_per_m=simulator.params.elastic_layer_damping_n_s_per_m,
-                starved=False, out=np.empty(FIELD_COUNT)))
-            step += 1
+        t = (step + 1) * 1e-3
+        rail = 1e-4 * (1 - np.cos(2 * np.pi * 30 * t)) + 2e-6 * np.sin(2 * np.pi * 300 * t)
+        rail = np.full(8, rail) * np.array([1.0, 0.7] * 4)
+        result = simulator.push(rail)
+        step += 1
+        if result is None:  # the first steps wait for the reconstruction's look-ahead
+            continue
+        rows.append(encode_record(
+            result, step_index=simulator.step_index, stiffness_n_per_m=ks3,
+            damping_n_s_per_m=simulator.params.elastic_layer_damping_n_s_per_m,
+            starved=False, out=np.empty(FIELD_COUNT)))
     return np.vstack(rows)
 
 

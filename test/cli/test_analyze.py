@@ -26,13 +26,15 @@ def _offline_run():
     simulator = VehicleSimulator(params=params.with_elastic_layer(stiffness_n_per_m=2e6),
                                  settings=config.simulation)
     rows, accel, force, lost, floor = [], [], [], [], []
-    for step in range(STEPS):
-        if step == CHANGE_STEP:
+    for step in range(STEPS + simulator.lookahead_steps):
+        if simulator.step_index == CHANGE_STEP and len(rows) == CHANGE_STEP:
             simulator.set_elastic_layer(stiffness_n_per_m=3e6)
         t = (step + 1) * 1e-3
         rail = (1.5e-4 * (1 - np.cos(2 * np.pi * 20 * t))
                 + 3e-6 * np.sin(2 * np.pi * 250 * t)) * np.array([1.0, 0.8] * 4)
-        result = simulator.step(rail)
+        result = simulator.push(rail)
+        if result is None:  # the first steps wait for the reconstruction's look-ahead
+            continue
         rows.append(encode_record(
             result, step_index=simulator.step_index,
             stiffness_n_per_m=simulator.params.elastic_layer_stiffness_n_per_m,

@@ -6,6 +6,7 @@ import numpy as np
 from railvib_ros.cli import model_info, simulate
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 
 
@@ -43,7 +44,8 @@ def test_simulate_writes_outputs_equal_to_core(tmp_path, capsys):
     np.testing.assert_allclose(table[:, 0], 1e-3 * np.arange(1, 2001), atol=1e-9)
     config = load_vehicle_config()
     params = config.preset().with_elastic_layer(stiffness_n_per_m=2e8)
-    rail = wheel_inputs_from_samples(params, positions, left, 0.5 * left)
+    rail = wheel_inputs_from_samples(params, positions, left, 0.5 * left,
+                                     rail=kernel(config.simulation.rail_reconstruction))
     simulator = VehicleSimulator(params=params, settings=config.simulation)
     simulator.start_on_rail(rail[0])
     expected = simulator.run(rail)

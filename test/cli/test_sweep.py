@@ -50,7 +50,7 @@ def test_sweep_point_equals_a_single_model_run() -> None:
     rail = rail.reshape(1500, 10, 8)
     for ks3 in (1.5e6, 3.0e6):
         single = VehicleSimulator(params=params.with_elastic_layer(stiffness_n_per_m=ks3),
-                                  settings=settings).run(rail)
+                                  settings=settings, input_samples_per_step=10).run(rail)
         window = slice(999, None)                         # t >= 1.0 s
         expected = wheel_metrics(single.hub_acceleration_m_per_s2[window],
                                  single.contact_force_n[window],

@@ -17,8 +17,8 @@ from std_msgs.msg import Float64MultiArray, String
 
 from railvib_ros import graph
 from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.simulator import RunResult, VehicleSimulator
 from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.simulator import RunResult, VehicleSimulator
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.track.presets import load_track_config

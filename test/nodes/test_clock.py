@@ -16,6 +16,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from railvib_ros import graph
+from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import CLOCK_QOS
 from railvib_ros.step_record import decode_records
 
@@ -42,13 +44,19 @@ class ClockReader:
             return np.array(self.times_ns, dtype=np.int64)
 
 
+# the last stream samples are the rail reconstruction's look-ahead: no step ends there
+LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
+LAST = 1500 - LOOKAHEAD  # steps of a 1.5 s stream
+
+
 def _no_tracebacks(runner) -> None:
     for node in runner.nodes.values():
         assert 'Traceback' not in node.stderr(), node.stderr()
 
 
 def test_clock_carries_the_step_times(graph_runner, probe):
-    # lock-step, 1.5 s of stream: exactly 1500 steps, then the model (and its clock) stop
+    # lock-step, 1.5 s of stream: exactly 1500 steps but the look-ahead's, then the model
+    # (and its clock) stop
     time_source = ClockReader(probe.node, CLOCK_QOS)  # what rclpy's TimeSource uses
     deep = ClockReader(probe.node, QoSProfile(depth=2000,
                                               reliability=ReliabilityPolicy.BEST_EFFORT))
@@ -57,19 +65,19 @@ def test_clock_carries_the_step_times(graph_runner, probe):
     probe.wait_until(lambda: all(reader.subscription.get_publisher_count() >= 1
                                  for reader in (time_source, deep)), timeout_s=30.0)
     graph_runner.start(TRACK, parameters={'duration_s': 1.5, 'rate_scale': 2.0})
-    probe.wait_until(lambda: len(probe.steps) >= 1500, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= LAST, timeout_s=30.0)
     probe.wait(0.5)
     records = decode_records(probe.records())
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 1501))
+    np.testing.assert_array_equal(records.step_index, np.arange(1, LAST + 1))
     step_ns = np.round(records.time_s * 1e9).astype(np.int64)
-    np.testing.assert_array_equal(step_ns, STEP_NS * np.arange(1, 1501))  # 1 ms apart
+    np.testing.assert_array_equal(step_ns, STEP_NS * np.arange(1, LAST + 1))  # 1 ms apart
     # /clock n is the end time of step n. Best effort: a message may be lost, so compare the
     # received ones with the records of the same step, and require nearly all of them
     clock = deep.times()
-    assert len(clock) >= 0.8 * 1500 and np.all(np.diff(clock) > 0)
+    assert len(clock) >= 0.8 * LAST and np.all(np.diff(clock) > 0)
     index = clock // STEP_NS
     np.testing.assert_array_equal(clock % STEP_NS, 0)
-    assert index.min() >= 1 and index.max() == 1500  # the last step's time
+    assert index.min() >= 1 and index.max() == LAST  # the last step's time
     np.testing.assert_array_equal(clock, step_ns[index - 1])
     # a TimeSource-QoS reader (depth 1) gets the clock too: a subset, in order
     times = time_source.times()
@@ -89,15 +97,15 @@ def test_simulator_on_its_own_sim_time_keeps_stepping(graph_runner, probe, pacin
                                         'use_sim_time': True, 'publish_per_wheel': False})
     probe.wait_until(lambda: clock.subscription.get_publisher_count() >= 1, timeout_s=30.0)
     graph_runner.start(TRACK, parameters={'duration_s': 1.5, 'rate_scale': 1.0})
-    probe.wait_until(lambda: len(probe.steps) >= 1500, timeout_s=30.0)
-    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 1500,
+    probe.wait_until(lambda: len(probe.steps) >= LAST, timeout_s=30.0)
+    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= LAST,
                      timeout_s=10.0)
     records = decode_records(probe.records())
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 1501))
+    np.testing.assert_array_equal(records.step_index, np.arange(1, LAST + 1))
     # and it published its clock all along, up to the last step
-    probe.wait_until(lambda: len(clock.times()) and clock.times()[-1] == 1500 * STEP_NS,
+    probe.wait_until(lambda: len(clock.times()) and clock.times()[-1] == LAST * STEP_NS,
                      timeout_s=10.0)
-    assert len(clock.times()) >= 0.5 * 1500  # best effort: bursts may be lost under load
+    assert len(clock.times()) >= 0.5 * LAST  # best effort: bursts may be lost under load
     assert graph_runner.stop() == {TRACK: 0, SIM: 0}
     _no_tracebacks(graph_runner)
 
@@ -113,7 +121,7 @@ def test_a_sim_time_node_follows_the_published_clock(graph_runner, probe):
     graph_runner.start(TRACK, parameters={'duration_s': 2.0, 'rate_scale': 0.5})
     probe.wait_until(lambda: len(probe.steps) >= 200, timeout_s=30.0)
     seen = []
-    while len(probe.steps) < 2000:
+    while len(probe.steps) < 2000 - LOOKAHEAD:
         now_ns = node.get_clock().now().nanoseconds
         latest_ns = STEP_NS * len(probe.steps)
         seen.append((now_ns, latest_ns))
@@ -133,7 +141,7 @@ def test_a_sim_time_node_follows_the_published_clock(graph_runner, probe):
     # the stream is over: lock-step stops, and so does the node's time, at the last step
     probe.wait(0.5)
     final = node.get_clock().now().nanoseconds
-    assert 1990 * STEP_NS <= final <= 2000 * STEP_NS
+    assert (1990 - LOOKAHEAD) * STEP_NS <= final <= (2000 - LOOKAHEAD) * STEP_NS
     probe.wait(0.5)
     assert node.get_clock().now().nanoseconds == final
     assert graph_runner.stop() == {TRACK: 0, SIM: 0}

@@ -13,6 +13,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from railvib_ros import graph
 from railvib_ros.analysis.bag import read_step_records
 from railvib_ros.graph_runner import wait_for_connections, wait_for_node, wait_for_subscribers
+from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.step_record import decode_records
 from railvib_ros.stream import chunk_layout, encode_chunk
@@ -20,6 +22,8 @@ from railvib_ros.stream import chunk_layout, encode_chunk
 SIM = graph.SIMULATOR_NODE
 TRACK = graph.TRACK_NODE
 STIFFNESS = 'elastic_layer_stiffness_n_per_m'
+# the last stream samples are the rail reconstruction's look-ahead: no step ends there
+LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
 
 
 def _no_tracebacks(runner) -> None:
@@ -32,11 +36,11 @@ def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline):
     graph_runner.start(SIM, parameters={'pacing': 'lockstep'})
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'duration_s': 2.0, 'rate_scale': 2.0, 'seed': 11})
-    probe.wait_until(lambda: len(probe.steps) >= 2000, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 2000 - LOOKAHEAD, timeout_s=30.0)
     probe.wait(0.3)
     records = decode_records(probe.records())
-    assert len(records.step_index) == 2000
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 2001))
+    assert len(records.step_index) == 2000 - LOOKAHEAD
+    np.testing.assert_array_equal(records.step_index, np.arange(1, 2001 - LOOKAHEAD))
     reference = offline(sample_count=2000, seed=11)
     np.testing.assert_allclose(records.hub_acceleration_m_per_s2,
                                reference.hub_acceleration_m_per_s2, rtol=0, atol=1e-9)
@@ -54,10 +58,11 @@ def test_lockstep_with_input_at_the_substep_rate(graph_runner, probe, offline):
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'track_preset': 'paper_condition_1',
                                           'chunk_samples': 100, 'duration_s': 0.5})
-    probe.wait_until(lambda: len(probe.steps) >= 500, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 499, timeout_s=30.0)
     probe.wait(0.3)
     records = decode_records(probe.records())
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 501))
+    # 10 samples per step: the 7-sample look-ahead holds back the last step
+    np.testing.assert_array_equal(records.step_index, np.arange(1, 500))
     reference = offline(sample_count=5000, track_preset='paper_condition_1', substeps=10,
                         chunk_samples=100)
     scale = np.abs(reference.hub_acceleration_m_per_s2).max()
@@ -93,7 +98,7 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
     assert len(probe.steps) > before  # the stream went on through the refusals
     result = probe.set_parameter(SIM, STIFFNESS, 2.0e8)
     assert result.successful, result.reason
-    probe.wait_until(lambda: len(probe.steps) >= 3000, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
     records = decode_records(probe.records())
     changed = np.flatnonzero(records.stiffness_n_per_m == 2.0e8)
     assert changed.size and np.all(records.stiffness_n_per_m[:changed[0]] == 1.0e8)
@@ -164,19 +169,20 @@ def test_starvation(graph_runner, probe):
     assert probe.statuses[-1]['steps'] == 0 and not probe.steps
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'duration_s': 0.5})
-    probe.wait_until(lambda: len(probe.steps) >= 500, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 500 - LOOKAHEAD, timeout_s=30.0)
     probe.wait_until(lambda: probe.statuses[-1]['waiting_for_input'], timeout_s=10.0)
     probe.wait(1.0)
-    assert len(probe.steps) == 500 and probe.statuses[-1]['starvations'] == 0
+    assert len(probe.steps) == 500 - LOOKAHEAD and probe.statuses[-1]['starvations'] == 0
     code, _ = graph_runner.restart(TRACK, parameters={'duration_s': 0.5})  # a new generator
     assert code == 0
-    probe.wait_until(lambda: len(probe.steps) >= 1000, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 1000 - LOOKAHEAD, timeout_s=30.0)
     probe.wait_until(lambda: probe.statuses[-1]['starvations'] == 1, timeout_s=10.0)
     status = probe.statuses[-1]
     assert status['starved_s'] > 1.0 and status['chunks']['restart'] == 1
     records = decode_records(probe.records())
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 1001))
-    assert records.starved.tolist() == [False] * 500 + [True] + [False] * 499
+    np.testing.assert_array_equal(records.step_index, np.arange(1, 1001 - LOOKAHEAD))
+    # the step ending at the first sample after the wait is flagged
+    assert records.starved.tolist() == [False] * 500 + [True] + [False] * (499 - LOOKAHEAD)
     assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     _no_tracebacks(graph_runner)
@@ -194,7 +200,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     graph_runner.start(TRACK, parameters={'duration_s': 3.0, 'wait_for_subscribers': 3})
     probe.node.create_subscription(Float64MultiArray, graph.IRREGULARITY_TOPIC,
                                    lambda message: None, STREAM_QOS)
-    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000
+    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000 - LOOKAHEAD
                      and probe.statuses[-1]['waiting_for_input'], timeout_s=60.0)
     codes = graph_runner.stop()
     assert codes == {graph.RECORDER_NODE: 0, SIM: 0, TRACK: 0}, recorder.stderr()
@@ -211,7 +217,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
                 receive_ns.append(timestamp)
     steps = counts[graph.STEP_TOPIC]
     assert counts[graph.IRREGULARITY_TOPIC] == 300  # 3 s of 10-sample chunks
-    assert steps == 3000  # the 3 s of stream; then the model waits for more
+    assert steps == 3000 - LOOKAHEAD  # the 3 s of stream; then the model waits for more
     for topic in graph.TYPED_TOPICS:
         # every step from the first; SIGINT may cut the last step's publications short
         assert 0 <= steps - counts[topic] <= 1, topic
