@@ -1,12 +1,18 @@
-"""Benchmark of the model core: cost per 1 ms step and accuracy against the exact solution.
+"""Accuracy and cost of each integration setting against the physical truth.
 
-Case: physical preset, 10 s of smooth irregularity: three components a·(1 − cos 2πft) at
-2/8/30 Hz (away from the wheelset modes at 47-59 Hz; starting with zero rail slope so the
-start does not kick the 373 Hz hub modes), left ≠ right,
-starting at rest. The reference is the closed-form response (steady state + matrix-exponential
-free response, railvib_ros.model.reference). scipy.integrate.solve_ivp (RK45, rtol 1e-6) on
-the same ODE is the outside reference for speed. Prints a table; run with
-``.venv/bin/python benchmarks/bench_model.py``.
+For each setting (the defaults, the paper's scheme, the exact propagator on a linearly held
+rail, Newmark with 10 sub-steps on the smooth rail, nonlinear Hertz) and each input rate
+(1 kHz, 10 kHz) it prints:
+
+- the RMS error of the hub accelerations and of the contact-force fluctuations against the
+  steady-state harmonic response of the linear model to a smooth multi-sine rail (both rails,
+  8 wheels, axle delays; ``railvib_ros.model.reference``), for rail content up to 0.1 × and
+  at 0.15-0.25 × the input rate;
+- the hub-mode frequency error: the free ringing after a smooth dip (matrix pencil on the
+  1 kHz output) against the continuous system's eigenvalues;
+- the cost of one 1 ms step (µs, 5 s of input, this process).
+
+Run with ``.venv/bin/python benchmarks/bench_model.py``.
 """
 from __future__ import annotations
 
@@ -14,116 +20,73 @@ import dataclasses
 import time
 
 import numpy as np
-import scipy.integrate
 
-from railvib_ros.model.assembly import DOF_COUNT, HUB_DOFS
-from railvib_ros.model.parameters import ContactModel, Integrator
+from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.reference import harmonic_rail_response
+from railvib_ros.model.reconstruction import Reconstruction
+from railvib_ros.model.reference import ringing_frequencies_hz, smooth_rail_errors
 from railvib_ros.model.simulator import VehicleSimulator
 
-DURATION_S = 10.0
-STEP_S = 1e-3
-COMPONENTS = ((2.0, 1e-3), (8.0, 2e-4), (30.0, 2e-5))  # (Hz, amplitude m)
-LEFT_RIGHT = np.array([1.0, 0.6] * 4)
+BAND_LOW = (1.0, 3.0, 7.0, 13.0, 25.0, 60.0, 100.0)   # × rate / 1 kHz: up to 0.1 × rate
+BAND_HIGH = (150.0, 250.0)                            # 0.15-0.25 × rate
 
 
-def rail_input(times_s: np.ndarray) -> np.ndarray:
-    """Rail heights (N, 8) of the smooth case at ``times_s``."""
-    total = np.zeros((len(times_s), 8))
-    for frequency, amplitude in COMPONENTS:
-        total += amplitude * LEFT_RIGHT[None, :] * (
-            1.0 - np.cos(2 * np.pi * frequency * times_s))[:, None]
-    return total
-
-
-def exact_accelerations(matrices, count: int) -> np.ndarray:
-    """Closed-form hub accelerations of the smooth case (superposition of the sines)."""
-    # a·(1 − cos ωt) = Im(i·a) at 0 Hz plus Im(−i·a·e^{iωt})
-    return sum(harmonic_rail_response(matrices, frequency_hz=f, amplitudes_m=c * a * LEFT_RIGHT,
-                                      output_step_s=STEP_S, step_count=count)
-               for f, a in COMPONENTS for f, c in ((0.0, 1j), (f, -1j)))
-
-
-def time_run(simulator: VehicleSimulator, rail: np.ndarray) -> tuple[float, np.ndarray]:
-    """Wall time per step (s) and hub accelerations of stepping through ``rail``."""
-    started = time.perf_counter()
-    result = simulator.run(rail)
-    return (time.perf_counter() - started) / len(rail), result.hub_acceleration_m_per_s2
-
-
-def solve_ivp_reference(matrices, times_s: np.ndarray) -> tuple[float, np.ndarray]:
-    """Wall time (s) and hub accelerations from solve_ivp (RK45, rtol 1e-6)."""
-    n = DOF_COUNT
+def hub_mode_error(params, settings) -> float:
+    """Relative error of the hub ringing frequency seen in the 1 kHz output."""
+    samples = np.zeros((400, 8))
+    samples[100:121, 0] = -5e-6 * (1 - np.cos(2 * np.pi * np.arange(21) / 20))
+    simulator = VehicleSimulator(params=params, settings=settings)
+    accel = simulator.run(samples).hub_acceleration_m_per_s2[140:240, 0]
+    estimated = ringing_frequencies_hz(accel, settings.output_step_s, order=16)
+    matrices = simulator.matrices
+    n = matrices.mass.shape[0]
     inverse_mass = 1.0 / np.diag(matrices.mass)
-    stiffness = inverse_mass[:, None] * matrices.stiffness
-    damping = inverse_mass[:, None] * matrices.damping
-    load = inverse_mass[:, None] * (matrices.contact.tangent_stiffness_n_per_m
-                                    * matrices.contact_selection.T)
+    state = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-inverse_mass[:, None] * matrices.stiffness,
+                       -inverse_mass[:, None] * matrices.damping]])
+    true_hz = np.abs(np.linalg.eigvals(state).imag).max() / (2 * np.pi)
+    return float(estimated[np.argmin(np.abs(estimated - true_hz))] / true_hz - 1.0)
 
-    def derivative(t, x):
-        rail = rail_input(np.array([t]))[0]
-        return np.concatenate([x[n:], load @ rail - stiffness @ x[:n] - damping @ x[n:]])
 
+def cost_per_step_us(params, settings, per_step: int) -> float:
+    """Wall time of one output step (µs) over 5 s of smooth rail."""
+    steps = 5000
+    times = np.arange(steps * per_step) / (1000.0 * per_step)
+    rail = 1e-4 * np.sin(2 * np.pi * 7.0 * times)[:, None] * np.linspace(0.5, 1.0, 8)
+    simulator = VehicleSimulator(params=params, settings=settings,
+                                 input_samples_per_step=per_step)
     started = time.perf_counter()
-    solution = scipy.integrate.solve_ivp(derivative, (0.0, times_s[-1]), np.zeros(2 * n),
-                                         method='RK45', t_eval=times_s, rtol=1e-6, atol=1e-12)
-    elapsed = time.perf_counter() - started
-    states = solution.y.T
-    accel = (rail_input(times_s) @ load.T - states[:, :n] @ stiffness.T
-             - states[:, n:] @ damping.T)
-    return elapsed, accel[:, HUB_DOFS]
+    simulator.run(rail.reshape(steps, per_step, 8))
+    return (time.perf_counter() - started) / steps * 1e6
 
 
 def main() -> None:
     config = load_vehicle_config()
     params = config.preset('physical')
     base = config.simulation
-    count = int(round(DURATION_S / STEP_S))
-    times = STEP_S * np.arange(1, count + 1)
-    rail = rail_input(times)
-    reference = None
-    sampled_reference = None
-    rows = []
-    cases = [('newmark, 1 sub-step', dict(substeps=1)),
-             ('newmark, 10 sub-steps', dict(substeps=10)),
-             ('exact propagator', dict(integrator=Integrator.EXACT)),
-             ('hertz newmark, 1 sub-step', dict(contact_model=ContactModel.HERTZ)),
-             ('hertz newmark, 10 sub-steps', dict(contact_model=ContactModel.HERTZ,
-                                                  substeps=10))]
-    for label, changes in cases:
-        simulator = VehicleSimulator(params=params,
-                                     settings=dataclasses.replace(base, **changes))
-        if reference is None:
-            reference = exact_accelerations(simulator.matrices, count)
-        per_step, accel = time_run(simulator, rail)
-        if sampled_reference is None:
-            # the exact propagator is exact for the input the model sees (linear between the
-            # 1 ms samples): the difference to it is the integration error alone
-            exact = dataclasses.replace(base, integrator=Integrator.EXACT)
-            sampled_reference = time_run(VehicleSimulator(params=params, settings=exact),
-                                         rail)[1]
-        started = time.perf_counter()
-        for offset in range(5):
-            simulator.set_elastic_layer(stiffness_n_per_m=2e8 - offset)
-        refactor = (time.perf_counter() - started) / 5
-        rows.append((label, per_step, per_step * count, np.max(np.abs(accel - reference)),
-                     np.max(np.abs(accel - sampled_reference)), refactor))
-    ivp_time, ivp_accel = solve_ivp_reference(
-        VehicleSimulator(params=params, settings=base).matrices, times)
-    scale = np.max(np.abs(reference))
-    print(f'10 s smooth irregularity, physical preset, peak hub accel {scale:.3f} m/s²')
-    print('max err: against the closed form of the smooth input (includes the error of')
-    print('  interpolating the rail linearly between 1 ms samples); integ err: against the')
-    print('  exact propagator on the same sampled input (the integration error alone)')
-    print(f'{"case":30s} {"µs/step":>9s} {"10 s run":>9s} {"max err":>10s} {"integ err":>10s}'
-          f' {"Ks3 change":>11s} {"vs ivp":>8s}')
-    for label, per_step, run_s, error, integration_error, refactor in rows:
-        print(f'{label:30s} {per_step * 1e6:9.2f} {run_s:8.3f}s {error:10.3e} '
-              f'{integration_error:10.3e} {refactor * 1e3:9.3f}ms {ivp_time / run_s:7.0f}×')
-    ivp_error = np.max(np.abs(ivp_accel - reference))
-    print(f'{"solve_ivp RK45 rtol 1e-6":30s} {ivp_time / count * 1e6:9.2f} {ivp_time:8.3f}s '
-          f'{ivp_error:10.3e}')
+    settings = {
+        'default (exact, quintic spline)': base,
+        'paper (Newmark 1 ms, linear hold)': config.scheme('paper'),
+        'exact, linear hold': dataclasses.replace(
+            base, rail_reconstruction=Reconstruction.LINEAR),
+        'Newmark 10 sub-steps, quintic': dataclasses.replace(
+            base, integrator=Integrator.NEWMARK, substeps=10),
+        'hertz scheme (Newmark 10, quintic)': config.scheme('hertz'),
+    }
+    print(f'{"setting":36s} {"rate":>6s} {"accel ≤0.1fs":>12s} {"force ≤0.1fs":>12s} '
+          f'{"accel .15-.25":>13s} {"force .15-.25":>13s} {"hub mode":>9s} {"µs/step":>8s}')
+    for name, setting in settings.items():
+        mode = hub_mode_error(params, setting)
+        for rate in (1000.0, 10000.0):
+            per_step = int(round(rate / 1000.0))
+            current = dataclasses.replace(setting, substeps=max(setting.substeps, per_step))
+            scale = rate / 1000.0
+            low = smooth_rail_errors(params, current, rate, scale * np.array(BAND_LOW))
+            high = smooth_rail_errors(params, current, rate, scale * np.array(BAND_HIGH))
+            cost = cost_per_step_us(params, current, per_step)
+            print(f'{name:36s} {rate / 1000:4.0f}k {100 * low[0]:11.4f}% {100 * low[1]:11.4f}% '
+                  f'{100 * high[0]:12.3f}% {100 * high[1]:12.3f}% {100 * mode:8.2f}% '
+                  f'{cost:8.1f}')
 
 
 if __name__ == '__main__':

@@ -10,8 +10,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from railvib_ros.model.assembly import HUB_DOFS, SystemMatrices
+from railvib_ros.model.parameters import SimulationSettings, VehicleParameters
+from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['MultiSineRail', 'steady_state_motion', 'steady_state_response']
+__all__ = ['MultiSineRail', 'ringing_frequencies_hz', 'smooth_rail_errors', 'steady_state_motion',
+           'steady_state_response']
 
 
 @dataclass(frozen=True)
@@ -95,3 +100,57 @@ def steady_state_motion(matrices: SystemMatrices, rail: MultiSineRail,
         displacement += phasor.imag
         velocity += (2j * np.pi * frequency * phasor).imag
     return displacement, velocity
+
+
+def smooth_rail_errors(params: VehicleParameters, settings: SimulationSettings, rate_hz: float,
+                       frequencies_hz: np.ndarray | list[float], *, duration_s: float = 0.6,
+                       speed_m_per_s: float = 22.22) -> tuple[float, float]:
+    """Relative RMS errors of the simulator's hub accelerations and contact-force fluctuations.
+
+    A multi-sine rail (amplitudes ∝ 1/f, random phases, right rail 0.7 × the left with other
+    phases) is sampled at ``rate_hz`` under the front axle, mapped to the wheels and stepped
+    from the exact steady state; the outputs are compared with :func:`steady_state_response`.
+    """
+    per_step = int(round(rate_hz * settings.output_step_s))
+    frequencies = np.asarray(frequencies_hz, dtype=float)
+    rng = np.random.default_rng(1)
+    amplitude = 1e-4 * frequencies[0] / frequencies
+    rail = MultiSineRail(frequencies, amplitude * np.exp(2j * np.pi * rng.random(len(amplitude))),
+                         0.7 * amplitude * np.exp(2j * np.pi * rng.random(len(amplitude))),
+                         trailing_distances_m(params) / speed_m_per_s)
+    simulator = VehicleSimulator(params=params, settings=settings,
+                                 input_samples_per_step=per_step)
+    # the stream starts 1 s early, so that the rear axle is on it at t = 0
+    warm = int(rate_hz)
+    times = (np.arange(-warm, int(duration_s * rate_hz)) + 1) / rate_hz
+    left, right = rail.front_axle(times)
+    heights = wheel_inputs_from_samples(params, speed_m_per_s * times, left, right,
+                                        rail=kernel(settings.rail_reconstruction))
+    # start in the steady state: the slowest mode (car pitch, 0.3 Hz) takes minutes to settle
+    displacement, velocity = steady_state_motion(simulator.matrices, rail, 0.0)
+    history = simulator.history_samples
+    simulator.resume(displacement=displacement, velocity=velocity,
+                     rail_history_m=heights[warm - history:warm])
+    result = simulator.run(heights[warm:].reshape(-1, per_step, 8), flush=False)
+    accel, force = steady_state_response(simulator.matrices, rail, result.time_s)
+    static = simulator.matrices.contact.static_load_n
+
+    def relative(got, want):
+        return np.sqrt(np.mean((got - want) ** 2) / np.mean(want ** 2))
+
+    return (relative(result.hub_acceleration_m_per_s2, accel),
+            relative(result.contact_force_n - static, force))
+
+
+def ringing_frequencies_hz(signal: np.ndarray, step_s: float, order: int) -> np.ndarray:
+    """Frequencies of the damped sinusoids in ``signal`` (matrix pencil method).
+
+    Hua & Sarkar, "Matrix pencil method for estimating parameters of exponentially
+    damped/undamped sinusoids in noise", IEEE Trans. ASSP 38(5), 1990.
+    """
+    rows = len(signal) // 2
+    hankel = np.array([signal[i:i + rows + 1] for i in range(len(signal) - rows)])
+    _, _, vt = np.linalg.svd(hankel, full_matrices=False)
+    basis = vt[:order].T
+    poles = np.linalg.eigvals(np.linalg.pinv(basis[:-1]) @ basis[1:])
+    return np.abs(np.angle(poles)) / (2 * np.pi * step_s)

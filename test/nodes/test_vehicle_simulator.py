@@ -146,16 +146,17 @@ def test_bad_stream_messages_are_dropped_and_counted(graph_runner, probe):
     for message in sequence:
         publisher.publish(message)
         time.sleep(0.02)
-    probe.wait_until(lambda: len(probe.steps) >= 50, timeout_s=20.0)
-    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 50,
+    steps = 50 - LOOKAHEAD  # 50 samples accepted; the last are the look-ahead
+    probe.wait_until(lambda: len(probe.steps) >= steps, timeout_s=20.0)
+    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= steps,
                      timeout_s=10.0)
     status = probe.statuses[-1]
     assert status['chunks'] == {'accepted': 3, 'gap': 1, 'restart': 1, 'stale': 2,
                                 'malformed': 2, 'non_finite': 2}
     assert status['missing_samples'] == 20
     records = probe.records()
-    assert len(records) == 50 and np.all(np.isfinite(records))
-    np.testing.assert_array_equal(records[:, 1], np.arange(1, 51))
+    assert len(records) == steps and np.all(np.isfinite(records))
+    np.testing.assert_array_equal(records[:, 1], np.arange(1, steps + 1))
     assert graph_runner.stop() == {SIM: 0}
     _no_tracebacks(graph_runner)
 
