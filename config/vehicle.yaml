@@ -94,6 +94,9 @@ simulation:
   contact_model: linear             # linear (paper, tangent stiffness at P0) | hertz
   integrator: exact                 # exact (matrix exponential) | newmark (paper, α=0.25, δ=0.5)
   rail_reconstruction: quintic_spline  # quintic_spline | linear (the paper's hold)
+  # hertz: a step is retaken with finer sub-steps while its error estimate (the difference
+  # of the contact force between the two sub-step sizes it is taken with) exceeds this (N)
+  hertz_tolerance_n: 200.0
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
 
 # Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).
@@ -104,8 +107,7 @@ schemes:
     integrator: newmark
     substeps: 1
     rail_reconstruction: linear
-  # nonlinear Hertz contact (loss of contact) needs Newmark sub-steps: 0.1 ms
+  # nonlinear Hertz contact (loss of contact, impact), on the exact propagator with adaptive
+  # sub-steps
   hertz:
     contact_model: hertz
-    integrator: newmark
-    substeps: 10

@@ -5,7 +5,7 @@ output step, the track position of the front axle and the left/right rail height
 Trailing axles see the same profile at their own positions (level at the first sample's
 height behind it); the run starts at rest in static equilibrium on the first rail heights.
 Between samples the rail is continued by the configured reconstruction; it looks a few samples
-ahead, so for the last steps the rail is held at the last sample. The
+ahead, so for the last steps the rail is continued smoothly past the last sample. The
 output CSV has ``time_s`` and,
 per wheel, ``hub_accel_<wheel>_m_per_s2``, ``contact_force_<wheel>_n`` and
 ``contact_lost_<wheel>`` (0/1).

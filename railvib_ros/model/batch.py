@@ -6,7 +6,7 @@ stacked into a (k, 75, 75) array and every output step costs one batched matmul 
 the input terms W·u do not depend on the state, so they are computed for a block of steps with
 one large matrix product beforehand. The result equals k separate
 :meth:`railvib_ros.model.simulator.VehicleSimulator.run` calls to rounding (~1e-13 relative),
-the last steps with the rail held at the last sample as there.
+the last steps on the same continuation of the rail as there.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from railvib_ros.model.assembly import assemble, DOF_COUNT, DOF_INDEX, HUB_DOFS
 from railvib_ros.model.integrator import linear_propagator, step_window, WHEEL_COUNT
 from railvib_ros.model.parameters import (
     ContactModel, SimulationSettings, VehicleParameters)
-from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
+from railvib_ros.model.reconstruction import continuation, kernel, ReconstructionKernel
 from railvib_ros.model.simulator import floor_point_map
 
 _BLOCK_STEPS = 1024
@@ -55,12 +55,13 @@ def _step_windows(rail: np.ndarray, reconstruction: ReconstructionKernel) -> np.
     """Rows u_i: the rail-sample window of step i, (N, window·8).
 
     Before the first sample the rail is level at 0 (the run starts at rest there); after the
-    last it is held at the last sample.
+    last it is continued as :meth:`VehicleSimulator.run` continues it.
     """
     per_step = 1 if rail.ndim == 2 else rail.shape[1]
     samples = rail.reshape(-1, WHEEL_COUNT)
+    lookahead_steps = -(-reconstruction.lookahead // per_step)
     padded = np.vstack([np.zeros((reconstruction.history + 1, WHEEL_COUNT)), samples,
-                        np.repeat(samples[-1:], reconstruction.lookahead + per_step, axis=0)])
+                        continuation(samples, lookahead_steps * per_step)])
     window = step_window(reconstruction, per_step)
     views = np.lib.stride_tricks.sliding_window_view(padded, (window, WHEEL_COUNT))[:, 0]
     return views[:rail.shape[0] * per_step:per_step].reshape(rail.shape[0], -1)

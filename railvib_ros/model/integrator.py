@@ -12,8 +12,7 @@ product whatever the number of sub-steps or input samples per step. ``exact`` in
 rail polynomial with the matrix exponential (no integration error at all: the only error left
 is the reconstruction's); ``newmark`` is the paper's average-acceleration scheme.
 
-For nonlinear Hertz contact :class:`HertzNewmark` runs the sub-steps one by one and solves the
-contact forces with Newton's method condensed onto the 8 hub DOFs.
+Nonlinear Hertz contact builds on the exact map (:mod:`railvib_ros.model.hertz`).
 """
 from __future__ import annotations
 
@@ -23,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from railvib_ros.model.assembly import DOF_COUNT, SystemMatrices, WHEEL_NAMES
+from railvib_ros.model.assembly import SystemMatrices, WHEEL_NAMES
 from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.reconstruction import ReconstructionKernel
 
@@ -259,73 +258,6 @@ def linear_propagator(matrices: SystemMatrices, *, output_step_s: float, substep
                                np.array([float(input_samples_per_step)]))[0]
     return LinearPropagator(transition=composed, input_map=inputs,
                             step_matrix=np.hstack([composed, inputs]), end_weights=end_weights)
-
-
-@dataclass(frozen=True)
-class ContactSolution:
-    """Result of one nonlinear contact solve: total forces and loss flags."""
-
-    force_n: np.ndarray
-    lost: np.ndarray
-
-
-class HertzNewmark:
-    """Newmark sub-steps with nonlinear Hertz contact, Newton condensed on the hub DOFs.
-
-    At the end of a sub-step (K_s + c0 M + c1 C) q⁺ = H·X + Sᵀ f, with f = P(δ0 + r − S q⁺) − P0
-    the contact forces beyond static. Writing q⁺ = q_free + W f (W = K_eff⁻¹Sᵀ) leaves the
-    8 equations z = z_free + S W f(z) for the hub displacements z, solved by Newton with the
-    Jacobian I + SW·diag(dP/dδ). A wheel with δ ≤ 0 has lost contact and carries 0 N.
-    """
-
-    def __init__(self, *, matrices: SystemMatrices, model_step_s: float,
-                 tolerance_m: float = 1e-13, max_iterations: int = 50) -> None:
-        self._contact = matrices.contact
-        self._selection = matrices.contact_selection
-        self._constants = NewmarkConstants.for_step(model_step_s)
-        k = self._constants
-        factor = scipy.linalg.cho_factor(matrices.suspension_stiffness + k.c0 * matrices.mass
-                                         + k.c1 * matrices.damping)
-        self._free_from_state = scipy.linalg.cho_solve(
-            factor, newmark_history_matrix(matrices.mass, matrices.damping, k))
-        self._from_force = scipy.linalg.cho_solve(factor, self._selection.T)
-        self._hub_flexibility = self._selection @ self._from_force
-        self._tolerance_m = tolerance_m
-        self._max_iterations = max_iterations
-        self._hub_guess: np.ndarray | None = None
-
-    def step(self, state: np.ndarray, rail_m: np.ndarray) -> tuple[np.ndarray, ContactSolution]:
-        """Advance ``state`` (75) by one sub-step ending at rail heights ``rail_m`` (8, m).
-
-        Raises:
-            RuntimeError: if Newton does not converge (never seen for physical inputs).
-        """
-        n = DOF_COUNT
-        k = self._constants
-        contact = self._contact
-        free = self._free_from_state @ state
-        hub_free = self._selection @ free
-        hub = hub_free if self._hub_guess is None else self._hub_guess
-        offset = contact.static_compression_m + rail_m
-        for _ in range(self._max_iterations):
-            force, slope = contact.force_and_slope(offset - hub)
-            residual = hub - hub_free - self._hub_flexibility @ (force - contact.static_load_n)
-            jacobian = np.eye(WHEEL_COUNT) + self._hub_flexibility * slope
-            correction = np.linalg.solve(jacobian, residual)
-            hub = hub - correction
-            if np.max(np.abs(correction)) < self._tolerance_m:
-                break
-        else:
-            raise RuntimeError('Hertz contact: Newton did not converge')
-        compression = offset - hub
-        force = contact.force_n(compression)
-        displacement = free + self._from_force @ (force - contact.static_load_n)
-        self._hub_guess = self._selection @ displacement
-        old_q, old_v, old_a = state[:n], state[n:2 * n], state[2 * n:]
-        accel = k.c0 * (displacement - old_q) - k.c2 * old_v - k.c3 * old_a
-        velocity = old_v + k.c6 * old_a + k.c7 * accel
-        return (np.concatenate([displacement, velocity, accel]),
-                ContactSolution(force_n=force, lost=compression <= 0.0))
 
 
 def newmark_frequency_ratio(frequency_hz: float, step_s: float) -> float:

@@ -79,6 +79,7 @@ class SimulationSettings:
     contact_model: ContactModel
     integrator: Integrator
     rail_reconstruction: Reconstruction
+    hertz_tolerance_n: float
     absurd_static_deflection_m: float
 
     @property
@@ -102,5 +103,6 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'contact_model': Field(str, one_of(*(m.value for m in ContactModel))),
     'integrator': Field(str, one_of(*(i.value for i in Integrator))),
     'rail_reconstruction': Field(str, one_of(*(r.value for r in Reconstruction))),
+    'hertz_tolerance_n': Field(float, positive),
     'absurd_static_deflection_m': Field(float, positive),
 }

@@ -127,6 +127,7 @@ def _settings(values: object, source: str) -> SimulationSettings:
         contact_model=ContactModel(raw['contact_model']),
         integrator=Integrator(raw['integrator']),
         rail_reconstruction=Reconstruction(raw['rail_reconstruction']),
+        hertz_tolerance_n=raw['hertz_tolerance_n'],
         absurd_static_deflection_m=raw['absurd_static_deflection_m'])
 
 

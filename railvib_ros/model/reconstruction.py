@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.interpolate
 
-__all__ = ['Reconstruction', 'ReconstructionKernel', 'kernel']
+__all__ = ['continuation', 'kernel', 'Reconstruction', 'ReconstructionKernel']
 
 _QUINTIC_PREFILTER_HALF_WIDTH = 5       # taps a_{−5} … a_5
 _QUINTIC_FIT_BAND = 0.27                # fraction of the sample rate fitted closely
@@ -138,3 +138,23 @@ def _quintic_spline_kernel() -> ReconstructionKernel:
             coefficients[offset + history] += tap * piece
     return ReconstructionKernel(Reconstruction.QUINTIC_SPLINE, history=history,
                                 lookahead=lookahead, coefficients=coefficients)
+
+
+def continuation(samples: np.ndarray, count: int) -> np.ndarray:
+    """``count`` samples past the end of ``samples`` (N, …): the cubic through the last four.
+
+    What the last steps of a finite run see in place of the look-ahead that does not exist: a
+    smooth continuation of the rail (a held value would stop a sloping rail within the
+    look-ahead and kick the hub modes). Fewer than four samples are continued level.
+    """
+    samples = np.asarray(samples, dtype=float)
+    if len(samples) < 4:
+        return np.repeat(samples[-1:], count, axis=0)
+    # Lagrange weights of the nodes −3 … 0 at the points 1 … count
+    ahead = np.arange(1, count + 1, dtype=float)[:, None]
+    nodes = np.arange(-3.0, 1.0)
+    weights = np.ones((count, 4))
+    for j, node in enumerate(nodes):
+        for other in np.delete(nodes, j):
+            weights[:, j] *= (ahead[:, 0] - other) / (node - other)
+    return np.tensordot(weights, samples[-4:], axes=(1, 0))

@@ -8,15 +8,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.integrate
 
 from railvib_ros.model.assembly import HUB_DOFS, SystemMatrices
 from railvib_ros.model.parameters import SimulationSettings, VehicleParameters
-from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['MultiSineRail', 'ringing_frequencies_hz', 'smooth_rail_errors', 'steady_state_motion',
-           'steady_state_response']
+__all__ = ['hertz_reference', 'MultiSineRail', 'ringing_frequencies_hz', 'smooth_rail_errors',
+           'steady_state_motion', 'steady_state_response']
 
 
 @dataclass(frozen=True)
@@ -154,3 +155,63 @@ def ringing_frequencies_hz(signal: np.ndarray, step_s: float, order: int) -> np.
     basis = vt[:order].T
     poles = np.linalg.eigvals(np.linalg.pinv(basis[:-1]) @ basis[1:])
     return np.abs(np.angle(poles)) / (2 * np.pi * step_s)
+
+
+def hertz_reference(matrices: SystemMatrices, rail: ReconstructionKernel,
+                    wheel_samples_m: np.ndarray, step_s: float, *, rtol: float = 1e-9,
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Hub accelerations and contact forces of the nonlinear model by an implicit ODE solver.
+
+    The 25-DOF equations with Hertz contact, M q̈ + C q̇ + K_s q = Sᵀ(P(δ0 + r − S q) − P0),
+    integrated by scipy's Radau (implicit Runge-Kutta, order 5, analytic Jacobian) from
+    static equilibrium on the rail r(t) that ``rail`` reconstructs from the samples (row k at
+    t = k·step; row 0 the start, level before it, held after the last): the same continuous
+    input the simulator sees, integrated by an independent method.
+
+    Returns:
+        (N, 8) hub accelerations (m/s²) and contact forces (N) at t = step, …, N·step for the
+        N rows after the first.
+    """
+    samples = np.asarray(wheel_samples_m, dtype=float)
+    count = samples.shape[0]
+    offsets = np.arange(-rail.history, rail.lookahead + 2)
+
+    def rail_at(t: float) -> np.ndarray:
+        start = min(max(int(np.floor(t / step_s)), 0), count - 1)
+        fraction = min(max(t / step_s - start, 0.0), 1.0)
+        window = samples[np.clip(start + offsets, 0, count - 1)]
+        return rail.weights_at(fraction) @ window
+
+    contact = matrices.contact
+    selection = matrices.contact_selection
+    n = matrices.mass.shape[0]
+    inverse_mass = 1.0 / np.diag(matrices.mass)
+    stiffness = matrices.suspension_stiffness
+    damping = matrices.damping
+
+    def forces(t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return contact.force_and_slope(contact.static_compression_m + rail_at(t)
+                                       - selection @ x[:n])
+
+    def derivative(t: float, x: np.ndarray) -> np.ndarray:
+        force, _ = forces(t, x)
+        accel = inverse_mass * (selection.T @ (force - contact.static_load_n)
+                                - stiffness @ x[:n] - damping @ x[n:])
+        return np.concatenate([x[n:], accel])
+
+    def jacobian(t: float, x: np.ndarray) -> np.ndarray:
+        _, slope = forces(t, x)
+        matrix = np.zeros((2 * n, 2 * n))
+        matrix[:n, n:] = np.eye(n)
+        matrix[n:, :n] = -inverse_mass[:, None] * (stiffness + selection.T @ (
+            slope[:, None] * selection))
+        matrix[n:, n:] = -inverse_mass[:, None] * damping
+        return matrix
+
+    times = step_s * np.arange(1, count)
+    solution = scipy.integrate.solve_ivp(
+        derivative, (0.0, times[-1]), np.zeros(2 * n), method='Radau', t_eval=times,
+        jac=jacobian, rtol=rtol, atol=1e-13, max_step=step_s / 4)
+    accel = np.array([derivative(t, x)[n:][HUB_DOFS] for t, x in zip(times, solution.y.T)])
+    force = np.array([forces(t, x)[0] for t, x in zip(times, solution.y.T)])
+    return accel, force

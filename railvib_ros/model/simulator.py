@@ -8,11 +8,12 @@ import numpy as np
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import (
     assemble, DOF_COUNT, DOF_INDEX, HUB_DOFS, SystemMatrices)
+from railvib_ros.model.hertz import HertzStepper
 from railvib_ros.model.integrator import (
-    HertzNewmark, linear_propagator, LinearPropagator, rail_weights, step_window, WHEEL_COUNT)
+    linear_propagator, LinearPropagator, rail_weights, step_window, WHEEL_COUNT)
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
-from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.reconstruction import continuation, kernel
 
 _HUB_ACCEL = 2 * DOF_COUNT + HUB_DOFS
 FLOOR_POINT_NAMES = ('car_floor_front', 'car_floor_centre', 'car_floor_rear')
@@ -35,7 +36,7 @@ class CompiledModel:
     params: VehicleParameters
     matrices: SystemMatrices
     linear: LinearPropagator | None
-    hertz: HertzNewmark | None
+    hertz: HertzStepper | None
 
 
 @dataclass(frozen=True)
@@ -81,12 +82,11 @@ class VehicleSimulator:
 
     def __init__(self, *, params: VehicleParameters, settings: SimulationSettings,
                  input_samples_per_step: int = 1) -> None:
-        if (settings.integrator is Integrator.EXACT
+        if (settings.integrator is Integrator.NEWMARK
                 and settings.contact_model is ContactModel.HERTZ):
             raise ParameterRangeError(
-                'the exact propagator is linear: use integrator newmark with contact hertz')
-        uses_substeps = (settings.integrator is Integrator.NEWMARK
-                         or settings.contact_model is ContactModel.HERTZ)
+                'nonlinear Hertz contact runs on the exact propagator: use integrator exact')
+        uses_substeps = settings.integrator is Integrator.NEWMARK
         if input_samples_per_step < 1 or (uses_substeps
                                           and settings.substeps % input_samples_per_step):
             raise ParameterRangeError(
@@ -97,9 +97,6 @@ class VehicleSimulator:
         self._per_step = input_samples_per_step
         self._window = step_window(self._rail, input_samples_per_step)
         self._lookahead_steps = -(-self._rail.lookahead // input_samples_per_step)
-        self._substep_weights = rail_weights(
-            self._rail, input_samples_per_step,
-            np.arange(1, settings.substeps + 1) * input_samples_per_step / settings.substeps)
         self._state = np.zeros(3 * DOF_COUNT)
         self._last_rail = np.zeros(WHEEL_COUNT)
         # rail samples from the window start of the next step on; the first history + 1 rows
@@ -110,6 +107,9 @@ class VehicleSimulator:
         # [X, window]: the operand of the linear step, reused every step
         self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
         self._step_index = 0
+        self._substeps_taken = 0
+        self._end_weights = rail_weights(self._rail, input_samples_per_step,
+                                         np.array([float(input_samples_per_step)]))[0]
         self._install(self.compile(params))
 
     def compile(self, params: VehicleParameters) -> CompiledModel:
@@ -126,9 +126,10 @@ class VehicleSimulator:
                                        integrator=settings.integrator, rail=self._rail,
                                        input_samples_per_step=self._per_step)
             return CompiledModel(params=params, matrices=matrices, linear=linear, hertz=None)
-        return CompiledModel(params=params, matrices=matrices, linear=None,
-                             hertz=HertzNewmark(matrices=matrices,
-                                                model_step_s=settings.model_step_s))
+        return CompiledModel(params=params, matrices=matrices, linear=None, hertz=HertzStepper(
+            matrices=matrices, rail=self._rail,
+            interval_s=settings.output_step_s / self._per_step, intervals=self._per_step,
+            tolerance_n=settings.hertz_tolerance_n))
 
     def install(self, model: CompiledModel) -> None:
         """Switch to a compiled model from the next step on, keeping q and q̇ continuous.
@@ -163,6 +164,11 @@ class VehicleSimulator:
     def settings(self) -> SimulationSettings:
         """The integration settings."""
         return self._settings
+
+    @property
+    def substeps_taken(self) -> int:
+        """Sub-steps the nonlinear contact has taken so far (0 for linear contact)."""
+        return self._substeps_taken
 
     @property
     def lookahead_steps(self) -> int:
@@ -336,10 +342,11 @@ class VehicleSimulator:
             force = self._static_load_n + self._tangent_n_per_m * (end_rail - hub)
             lost = force <= 0.0
         else:
-            for sub_rail in self._substep_weights @ window:
-                self._state, solution = self._hertz.step(self._state, sub_rail)
-            end_rail = sub_rail
+            solution = self._hertz.step(self._state, self._last_rail, window)
+            self._state = solution.state
+            end_rail = self._end_weights @ window
             force, lost = solution.force_n, solution.lost
+            self._substeps_taken += self._hertz.take_substep_count()
         self._last_rail = end_rail
         self._step_index += 1
         return StepResult(time_s=self.time_s,
@@ -352,14 +359,15 @@ class VehicleSimulator:
         """Push (N, 8) or (N, input_samples_per_step, 8) rail samples; return their steps.
 
         With ``flush`` the run ends there: the steps still waiting for look-ahead are taken
-        with the rail held at the last sample (a level continuation), so N steps come back.
+        on the rail continued smoothly past the last sample (:func:`continuation`), so N steps
+        come back.
         Without it the steps whose look-ahead is still missing stay pending for the next
         :meth:`push` or :meth:`run` (as in a stream), and fewer may come back.
         """
         rail_heights_m = np.asarray(rail_heights_m, dtype=float)
-        held = rail_heights_m[-1].reshape(-1, WHEEL_COUNT)[-1]
-        padding = np.broadcast_to(held, (self._lookahead_steps if flush else 0,)
-                                  + rail_heights_m.shape[1:])
+        samples = rail_heights_m.reshape(-1, WHEEL_COUNT)
+        padding = continuation(samples, self._lookahead_steps * self._per_step if flush else 0
+                               ).reshape((-1,) + rail_heights_m.shape[1:])
         results = [result for samples in (rail_heights_m, padding)
                    for result in map(self.push, samples) if result is not None]
         return RunResult(

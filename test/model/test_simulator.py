@@ -95,10 +95,10 @@ def test_large_dip_makes_wheel_lose_contact(physical, hertz_settings):
     assert np.all(np.isfinite(result.hub_acceleration_m_per_s2))
 
 
-def test_exact_integrator_refuses_hertz(physical, settings):
-    with pytest.raises(ParameterRangeError, match='exact'):
+def test_newmark_refuses_hertz(physical, settings):
+    with pytest.raises(ParameterRangeError, match='integrator exact'):
         VehicleSimulator(params=physical, settings=dataclasses.replace(
-            settings, integrator=Integrator.EXACT, contact_model=ContactModel.HERTZ))
+            settings, integrator=Integrator.NEWMARK, contact_model=ContactModel.HERTZ))
 
 
 def test_floor_accelerations_follow_car_bounce_and_pitch(physical, settings):
