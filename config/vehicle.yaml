@@ -96,7 +96,7 @@ simulation:
   rail_reconstruction: quintic_spline  # quintic_spline | linear (the paper's hold)
   # hertz: a step is retaken with finer sub-steps while its error estimate (the difference
   # of the contact force between the two sub-step sizes it is taken with) exceeds this (N)
-  hertz_tolerance_n: 200.0
+  hertz_tolerance_n: 50.0
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
 
 # Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).

@@ -1,0 +1,54 @@
+"""Nonlinear Hertz contact against an independent implicit integration of the same system.
+
+The reference is scipy's Radau (rtol 1e-9, analytic Jacobian) on the nonlinear 25-DOF ODE
+with the same continuous rail (:func:`railvib_ros.model.reference.hertz_reference`). Targets:
+contact force within 2 % of the static load P0, hub accelerations within 1 % RMS, through loss
+of contact and impact.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.reference import hertz_reference
+from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
+
+SPEED_M_PER_S = 22.22
+
+
+def _dip(params, depth_m: float, steps: int) -> np.ndarray:
+    """Wheel rail samples (steps + 1, 8) of a 0.3 m cosine dip 0.2 m ahead of the front axle.
+
+    Left rail depth ``depth_m``, right rail 0.8 of it; sampled at 1 kHz at 22.22 m/s.
+    """
+    positions = SPEED_M_PER_S * 1e-3 * np.arange(steps + 1)
+    inside = (positions >= 0.2) & (positions <= 0.5)
+    left = np.where(inside, -0.5 * depth_m * (1 - np.cos(2 * np.pi * (positions - 0.2) / 0.3)),
+                    0.0)
+    return wheel_inputs_from_samples(params, positions, left, 0.8 * left,
+                                     rail=kernel('quintic_spline'))
+
+
+@pytest.mark.parametrize('depth_m, loses_contact', [(2e-3, True), (0.4e-3, False)])
+def test_dip_against_an_implicit_ode_solver(physical, hertz_settings, depth_m, loses_contact):
+    steps = 130                               # the front axle's impact and bounces
+    wheels = _dip(physical, depth_m, steps)
+    simulator = VehicleSimulator(params=physical, settings=hertz_settings)
+    simulator.start_on_rail(wheels[0])
+    result = simulator.run(wheels[1:])
+    accel, force = hertz_reference(simulator.matrices, kernel(
+        hertz_settings.rail_reconstruction), wheels, hertz_settings.output_step_s)
+    compared = slice(0, steps - 10)           # the run's end continues the rail: not compared
+    static = simulator.matrices.contact.static_load_n
+    force_error = np.abs(result.contact_force_n[compared] - force[compared]).max() / static
+    accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[compared]
+                                   - accel[compared]) ** 2) / np.mean(accel[compared] ** 2))
+    assert force_error < 0.02 and accel_error < 0.01, (force_error, accel_error)
+    lost_steps = result.contact_lost[compared].sum(axis=0)
+    reference_lost = (force[compared] <= 0.0).sum(axis=0)
+    assert np.all(np.abs(lost_steps - reference_lost) <= 1), (lost_steps, reference_lost)
+    assert bool(lost_steps.any()) == loses_contact
+    if loses_contact:
+        assert force.max() > 5 * static      # an impact, not a ripple
