@@ -15,7 +15,12 @@ from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
 from railvib_ros.model.reconstruction import continuation, kernel
 
-_HUB_ACCEL = 2 * DOF_COUNT + HUB_DOFS
+# the hubs are the last DOFs: their accelerations are a contiguous slice of the state
+_HUB_ACCEL = slice(2 * DOF_COUNT + int(HUB_DOFS[0]), 2 * DOF_COUNT + int(HUB_DOFS[-1]) + 1)
+_STATE = slice(0, 3 * DOF_COUNT)
+_END_RAIL = slice(3 * DOF_COUNT, 3 * DOF_COUNT + WHEEL_COUNT)
+_FORCE = slice(3 * DOF_COUNT + WHEEL_COUNT, 3 * DOF_COUNT + 2 * WHEEL_COUNT)
+_FLOOR = slice(3 * DOF_COUNT + 2 * WHEEL_COUNT, None)
 FLOOR_POINT_NAMES = ('car_floor_front', 'car_floor_centre', 'car_floor_rear')
 
 
@@ -37,6 +42,9 @@ class CompiledModel:
     matrices: SystemMatrices
     linear: LinearPropagator | None
     hertz: HertzStepper | None
+    # linear contact: [T | W] with rows appended for the rail at the step end, the contact
+    # force fluctuations and the floor accelerations: one product gives all the step's outputs
+    output_matrix: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -125,7 +133,14 @@ class VehicleSimulator:
                                        substeps=settings.substeps,
                                        integrator=settings.integrator, rail=self._rail,
                                        input_samples_per_step=self._per_step)
-            return CompiledModel(params=params, matrices=matrices, linear=linear, hertz=None)
+            end_rows = np.hstack([np.zeros((WHEEL_COUNT, 3 * DOF_COUNT)),
+                                  np.kron(linear.end_weights, np.eye(WHEEL_COUNT))])
+            force_rows = matrices.contact.tangent_stiffness_n_per_m * (
+                end_rows - linear.step_matrix[HUB_DOFS])
+            floor_rows = floor_point_map(params) @ linear.step_matrix[2 * DOF_COUNT:]
+            return CompiledModel(params=params, matrices=matrices, linear=linear, hertz=None,
+                                 output_matrix=np.vstack([linear.step_matrix, end_rows,
+                                                          force_rows, floor_rows]))
         return CompiledModel(params=params, matrices=matrices, linear=None, hertz=HertzStepper(
             matrices=matrices, rail=self._rail,
             interval_s=settings.output_step_s / self._per_step, intervals=self._per_step,
@@ -148,6 +163,7 @@ class VehicleSimulator:
         self._tangent_n_per_m = model.matrices.contact.tangent_stiffness_n_per_m
         self._linear = model.linear
         self._hertz = model.hertz
+        self._output_matrix = model.output_matrix
         self._floor_map = floor_point_map(model.params)
 
     @property
@@ -332,28 +348,29 @@ class VehicleSimulator:
         return result
 
     def _step(self, window: np.ndarray) -> StepResult:
-        if self._linear is not None:
+        if self._output_matrix is not None:
             operand = self._step_operand
             operand[:3 * DOF_COUNT] = self._state
             operand[3 * DOF_COUNT:] = window.ravel()
-            self._state = self._linear.step_matrix @ operand
-            end_rail = self._linear.end_weights @ window
-            hub = self._state[HUB_DOFS]
-            force = self._static_load_n + self._tangent_n_per_m * (end_rail - hub)
+            outputs = self._output_matrix @ operand
+            self._state = outputs[_STATE]
+            end_rail = outputs[_END_RAIL]
+            force = self._static_load_n + outputs[_FORCE]
             lost = force <= 0.0
+            floor = outputs[_FLOOR]
         else:
             solution = self._hertz.step(self._state, self._last_rail, window)
             self._state = solution.state
             end_rail = self._end_weights @ window
             force, lost = solution.force_n, solution.lost
             self._substeps_taken += self._hertz.take_substep_count()
+            floor = self._floor_map @ self._state[2 * DOF_COUNT:]
         self._last_rail = end_rail
         self._step_index += 1
         return StepResult(time_s=self.time_s,
                           hub_acceleration_m_per_s2=self._state[_HUB_ACCEL],
                           contact_force_n=force, contact_lost=lost,
-                          floor_acceleration_m_per_s2=self._floor_map @ self._state[
-                              2 * DOF_COUNT:])
+                          floor_acceleration_m_per_s2=floor)
 
     def run(self, rail_heights_m: np.ndarray, *, flush: bool = True) -> RunResult:
         """Push (N, 8) or (N, input_samples_per_step, 8) rail samples; return their steps.
