@@ -43,3 +43,4 @@ vehicle_simulator:
     max_queue_s: 10.0             # input waiting longer than this is dropped (s)
     max_catch_up_s: 1.0           # realtime: skip (and count) steps beyond this lateness (s)
     status_period_s: 1.0          # status message period (s, wall clock)
+    stiffness_ramp_s: 0.5         # live Ks3/Cs3 changes spread over this time (s; 0 = at once)

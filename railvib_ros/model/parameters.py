@@ -80,6 +80,7 @@ class SimulationSettings:
     integrator: Integrator
     rail_reconstruction: Reconstruction
     hertz_tolerance_n: float
+    elastic_layer_ramp_stage_s: float
     absurd_static_deflection_m: float
 
     @property
@@ -104,5 +105,6 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'integrator': Field(str, one_of(*(i.value for i in Integrator))),
     'rail_reconstruction': Field(str, one_of(*(r.value for r in Reconstruction))),
     'hertz_tolerance_n': Field(float, positive),
+    'elastic_layer_ramp_stage_s': Field(float, in_range(1e-4, 1.0)),
     'absurd_static_deflection_m': Field(float, positive),
 }

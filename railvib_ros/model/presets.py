@@ -128,6 +128,7 @@ def _settings(values: object, source: str) -> SimulationSettings:
         integrator=Integrator(raw['integrator']),
         rail_reconstruction=Reconstruction(raw['rail_reconstruction']),
         hertz_tolerance_n=raw['hertz_tolerance_n'],
+        elastic_layer_ramp_stage_s=raw['elastic_layer_ramp_stage_s'],
         absurd_static_deflection_m=raw['absurd_static_deflection_m'])
 
 

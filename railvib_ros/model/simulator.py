@@ -1,6 +1,7 @@
 """The stepping vehicle model: rail heights in, hub accelerations and contact forces out."""
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +46,14 @@ class CompiledModel:
     # linear contact: [T | W] with rows appended for the rail at the step end, the contact
     # force fluctuations and the floor accelerations: one product gives all the step's outputs
     output_matrix: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class ElasticLayerPlan:
+    """A compiled change of the elastic layer: one model per stage, ``stage_steps`` apart."""
+
+    models: tuple[CompiledModel, ...]
+    stage_steps: int
 
 
 @dataclass(frozen=True)
@@ -115,6 +124,7 @@ class VehicleSimulator:
         # [X, window]: the operand of the linear step, reused every step
         self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
         self._step_index = 0
+        self._stages: collections.deque = collections.deque()   # (due step, model)
         self._substeps_taken = 0
         self._end_weights = rail_weights(self._rail, input_samples_per_step,
                                          np.array([float(input_samples_per_step)]))[0]
@@ -153,6 +163,8 @@ class VehicleSimulator:
         current state and input, so the Newmark history stays consistent.
         """
         self._install(model)
+        # a new array: results already handed out hold views of the old one
+        self._state = self._state.copy()
         self._state[2 * DOF_COUNT:] = self._equilibrium_acceleration()
 
     def _install(self, model: CompiledModel) -> None:
@@ -216,13 +228,24 @@ class VehicleSimulator:
         """Copy of the 25 DOF accelerations (m/s², rad/s²)."""
         return self._state[2 * DOF_COUNT:].copy()
 
-    def set_elastic_layer(self, *, stiffness_n_per_m: float | None = None,
-                          damping_n_s_per_m: float | None = None) -> None:
-        """Change Ks3 and/or Cs3 from the next step on (:meth:`compile` + :meth:`install`).
+    def plan_elastic_layer(self, *, stiffness_n_per_m: float | None = None,
+                           damping_n_s_per_m: float | None = None,
+                           ramp_s: float = 0.0) -> ElasticLayerPlan:
+        """Compile a change of Ks3 and/or Cs3 from the values in effect, to :meth:`apply`.
+
+        A live change is a change of the rubber's stiffness (damping) at the current motion:
+        q and q̇ are kept and the deviations stay about the static equilibrium of the system
+        in effect, so the elastic-layer force changes at once by ΔKs3 times the layer's
+        dynamic deflection, and a step change rings the hub modes (~40 m/s² for 1e8 → 2e8
+        N/m on the default track). With ``ramp_s`` > 0 the change is spread over that time in
+        stages ``elastic_layer_ramp_stage_s`` apart (Ks3 geometric, Cs3 linear between the
+        two values), each a fraction of the step, so the output shows the response to the
+        new stiffness rather than to the switch. Pure: compiles without touching the state,
+        so a caller may run it on another thread.
 
         Raises:
-            ParameterRangeError: for a non-finite or non-positive stiffness or a non-finite or
-                negative damping.
+            ParameterRangeError: for a non-finite or non-positive stiffness, a non-finite or
+                negative damping or ramp.
         """
         if stiffness_n_per_m is not None and not (np.isfinite(stiffness_n_per_m)
                                                   and stiffness_n_per_m > 0):
@@ -232,8 +255,43 @@ class VehicleSimulator:
                                                   and damping_n_s_per_m >= 0):
             raise ParameterRangeError(
                 f'elastic-layer damping must be finite and >= 0 N·s/m, got {damping_n_s_per_m}')
-        self.install(self.compile(self._params.with_elastic_layer(
-            stiffness_n_per_m=stiffness_n_per_m, damping_n_s_per_m=damping_n_s_per_m)))
+        if not (np.isfinite(ramp_s) and ramp_s >= 0):
+            raise ParameterRangeError(f'stiffness ramp must be finite and >= 0 s, got {ramp_s}')
+        start = self._params
+        target = start.with_elastic_layer(stiffness_n_per_m=stiffness_n_per_m,
+                                          damping_n_s_per_m=damping_n_s_per_m)
+        stage_steps = max(1, int(round(self._settings.elastic_layer_ramp_stage_s
+                                       / self._settings.output_step_s)))
+        stages = max(1, int(round(ramp_s / (stage_steps * self._settings.output_step_s))))
+        fractions = np.arange(1, stages + 1) / stages
+        k0, k1 = start.elastic_layer_stiffness_n_per_m, target.elastic_layer_stiffness_n_per_m
+        c0, c1 = start.elastic_layer_damping_n_s_per_m, target.elastic_layer_damping_n_s_per_m
+        models = tuple(self.compile(start.with_elastic_layer(
+            stiffness_n_per_m=k1 if fraction == 1.0 else k0 * (k1 / k0) ** fraction,
+            damping_n_s_per_m=c1 if fraction == 1.0 else c0 + (c1 - c0) * fraction))
+            for fraction in fractions)
+        return ElasticLayerPlan(models=models, stage_steps=stage_steps)
+
+    def apply(self, plan: ElasticLayerPlan) -> None:
+        """Carry out ``plan``: its first stage from the next step on, the others after it.
+
+        Replaces what is left of an earlier plan.
+        """
+        self._stages = collections.deque(
+            (self._step_index + index * plan.stage_steps, model)
+            for index, model in enumerate(plan.models))
+
+    def set_elastic_layer(self, *, stiffness_n_per_m: float | None = None,
+                          damping_n_s_per_m: float | None = None, ramp_s: float = 0.0) -> None:
+        """:meth:`plan_elastic_layer` and :meth:`apply` in one (see there)."""
+        self.apply(self.plan_elastic_layer(stiffness_n_per_m=stiffness_n_per_m,
+                                           damping_n_s_per_m=damping_n_s_per_m, ramp_s=ramp_s))
+        self._install_due_stages()
+
+    def _install_due_stages(self) -> None:
+        stages = self._stages
+        while stages and stages[0][0] <= self._step_index:
+            self.install(stages.popleft()[1])
 
     def start_on_rail(self, rail_heights_m: np.ndarray, *, tolerance_m: float = 1e-14,
                       max_iterations: int = 50) -> None:
@@ -336,6 +394,8 @@ class VehicleSimulator:
             raise ValueError(f'push takes {self._per_step} sample(s) of 8 heights, '
                              f'got {rows.shape[0]}')
         self._pushed += 1
+        if self._stages:
+            self._install_due_stages()
         count = self._sample_count
         self._samples[count:count + self._per_step] = rows
         self._sample_count = count + self._per_step

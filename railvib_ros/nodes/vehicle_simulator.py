@@ -15,6 +15,7 @@ import array
 import collections
 import dataclasses
 import json
+import queue
 import threading
 import time
 
@@ -44,6 +45,7 @@ NODE_NAME = graph.SIMULATOR_NODE
 MATCH_TIMEOUT_S = 2.0  # longest wait for discovered subscribers to match before step 1
 STIFFNESS = 'elastic_layer_stiffness_n_per_m'
 DAMPING = 'elastic_layer_damping_n_s_per_m'
+RAMP = 'stiffness_ramp_s'
 # the preset supplies these two defaults; everything else comes from config/nodes.yaml
 LIVE_SPECS = (
     ParameterSpec(STIFFNESS, float, 'elastic-layer stiffness Ks3 per wheel (N/m); live',
@@ -76,6 +78,8 @@ SPECS = (
                   'missed steps instead of catching up, and counts them', low=0.001, high=10.0),
     ParameterSpec('status_period_s', float, 'period of the status message (s, wall clock)',
                   low=0.05, high=60.0),
+    ParameterSpec(RAMP, float, 'a live Ks3/Cs3 change is spread over this time (s; 0 = at '
+                  'once); live', read_only=False, low=0.0, high=60.0),
 )
 
 
@@ -120,6 +124,9 @@ class VehicleSimulatorNode(Node):
         self._simulator = VehicleSimulator(params=params, settings=settings,
                                            input_samples_per_step=per_step)
         self._target_params = params  # what the last accepted parameter change asked for
+        self._ramp_s = values[RAMP]
+        # compiled changes, from the executor thread to the stepping thread, in order
+        self._plans: queue.SimpleQueue = queue.SimpleQueue()
         self._specs = {spec.name: spec for spec in SPECS + LIVE_SPECS}
         self._lockstep = values['pacing'] == 'lockstep'
         self._samples_per_step = per_step
@@ -132,7 +139,6 @@ class VehicleSimulatorNode(Node):
             maxlen=None if self._lockstep else int(values['max_queue_s'] / self._step_s
                                                    * per_step))
         self._condition = threading.Condition()
-        self._pending_model = None
         self._first_push = True
         self._starved_pushes: collections.deque = collections.deque()
         self._stop = threading.Event()
@@ -141,6 +147,7 @@ class VehicleSimulatorNode(Node):
         self.create_subscription(Float64MultiArray, graph.IRREGULARITY_TOPIC, self._on_chunk,
                                  STREAM_QOS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
         self.create_timer(values['status_period_s'], self._publish_status,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._thread = threading.Thread(target=self._loop, name='stepper', daemon=True)
@@ -207,16 +214,18 @@ class VehicleSimulatorNode(Node):
             self._condition.notify()
 
     def _on_set_parameters(self, parameters) -> object:
-        result = check_parameter_changes(self._specs, parameters)
-        if not result.successful:
-            return result
-        changes = {p.name: p.value for p in parameters if p.name in (STIFFNESS, DAMPING)}
-        if changes:
-            # compile here, on the executor thread: the stepping thread only swaps it in
-            self._target_params = self._target_params.with_elastic_layer(
-                stiffness_n_per_m=changes.get(STIFFNESS), damping_n_s_per_m=changes.get(DAMPING))
-            self._pending_model = self._simulator.compile(self._target_params)
-        return result
+        return check_parameter_changes(self._specs, parameters)
+
+    def _after_set_parameters(self, parameters) -> None:
+        values = {p.name: p.value for p in parameters}
+        self._ramp_s = values.get(RAMP, self._ramp_s)
+        if STIFFNESS in values or DAMPING in values:
+            # compile here, on the executor thread: the stepping thread only applies it
+            target = self._target_params = self._target_params.with_elastic_layer(
+                stiffness_n_per_m=values.get(STIFFNESS), damping_n_s_per_m=values.get(DAMPING))
+            self._plans.put(self._simulator.plan_elastic_layer(
+                stiffness_n_per_m=target.elastic_layer_stiffness_n_per_m,
+                damping_n_s_per_m=target.elastic_layer_damping_n_s_per_m, ramp_s=self._ramp_s))
 
     # -- stepping ------------------------------------------------------------------------
 
@@ -295,10 +304,8 @@ class VehicleSimulatorNode(Node):
             self._step(samples, waited=waited)
 
     def _step(self, samples: list, *, waited: bool) -> None:
-        pending = self._pending_model
-        if pending is not None:
-            self._pending_model = None
-            self._simulator.install(pending)
+        while not self._plans.empty():
+            self._simulator.apply(self._plans.get())
             self._counters.stiffness_changes += 1
         for position, left, right in samples:
             self._buffer.push(position, left, right)

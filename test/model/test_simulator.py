@@ -9,7 +9,11 @@ import pytest
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import HUB_DOFS
 from railvib_ros.model.parameters import ContactModel, Integrator
+from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
+from railvib_ros.track.presets import load_track_config
+from railvib_ros.track.synthesis import RailProfileSynthesizer
 
 
 def _sine(amplitude_m, count, frequency_hz=20.0, step_s=1e-3):
@@ -126,3 +130,46 @@ def test_start_on_rail_is_static_equilibrium(physical, settings, hertz_settings,
     assert sim.displacement[HUB_DOFS][0] == pytest.approx(1e-3, rel=1e-6)
     with pytest.raises(RuntimeError):
         sim.start_on_rail(rail)
+
+
+def test_a_ramped_stiffness_change_shows_no_switching_transient(physical, settings):
+    # Ks3 1e8 -> 2e8 N/m half-way through 4 s of the default track: as a step the switch
+    # itself rings the hub modes (ΔKs3 times the layer's dynamic deflection, at once); over
+    # a 0.5 s ramp the hub accelerations stay within those of runs at either stiffness
+    track = load_track_config().preset()
+    _, positions, left, right = RailProfileSynthesizer.from_preset(track).stream(
+        start_m=0.0).next_chunk(4000)
+    rail = wheel_inputs_from_samples(physical, positions, left, right,
+                                     rail=kernel(settings.rail_reconstruction))
+
+    def run(first, then=None, ramp_s=0.0):
+        sim = VehicleSimulator(params=physical.with_elastic_layer(stiffness_n_per_m=first),
+                               settings=settings)
+        sim.start_on_rail(rail[0])
+        before = sim.run(rail[:2000], flush=False).hub_acceleration_m_per_s2
+        if then is not None:
+            sim.set_elastic_layer(stiffness_n_per_m=then, ramp_s=ramp_s)
+        after = sim.run(rail[2000:]).hub_acceleration_m_per_s2
+        if then is not None:
+            assert sim.params.elastic_layer_stiffness_n_per_m == then
+        return np.abs(np.vstack([before, after])[1990:2700]).max()
+
+    unchanged = max(run(1e8), run(2e8))
+    assert run(1e8, 2e8, ramp_s=0.5) < 1.2 * unchanged
+    assert run(1e8, 2e8) > 2.0 * unchanged
+
+
+def test_a_ramp_goes_in_stages(physical, settings):
+    sim = VehicleSimulator(params=physical, settings=settings)
+    plan = sim.plan_elastic_layer(stiffness_n_per_m=4e8, ramp_s=0.02)
+    stiffness = [model.params.elastic_layer_stiffness_n_per_m for model in plan.models]
+    # 0.02 s in stages of elastic_layer_ramp_stage_s (5 ms): 1e8 × 4^(1/4), …, 4e8
+    np.testing.assert_allclose(stiffness, 1e8 * 4.0 ** (np.arange(1, 5) / 4), rtol=1e-12)
+    sim.run(np.zeros((20, 8)), flush=False)    # past the look-ahead: one step per push
+    sim.apply(plan)
+    seen = []
+    for _ in range(30):
+        seen.append(sim.push(np.zeros(8)) and sim.params.elastic_layer_stiffness_n_per_m)
+    assert seen[:6] == [stiffness[0]] * 5 + [stiffness[1]] and seen[-1] == 4e8
+    with pytest.raises(ParameterRangeError, match='ramp'):
+        sim.plan_elastic_layer(stiffness_n_per_m=2e8, ramp_s=-1.0)

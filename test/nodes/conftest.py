@@ -119,13 +119,14 @@ def probe(ros_node) -> Iterator[Probe]:
 def offline_run(*, sample_count: int, seed: int | None = None,
                 stiffness_change: tuple[int, float] | None = None,
                 track_preset: str | None = None, substeps: int = 1,
-                chunk_samples: int = CHUNK_SAMPLES) -> RunResult:
+                chunk_samples: int = CHUNK_SAMPLES, ramp_s: float = 0.0) -> RunResult:
     """The core's run on the default vehicle preset, fed exactly as the generator streams.
 
     Args:
         sample_count: number of stream samples (``substeps`` of them per 1 ms step).
         seed: track seed override (``None``: the preset's).
         stiffness_change: (output steps taken before Ks3 changes, new Ks3 in N/m).
+        ramp_s: the change's ramp (``stiffness_ramp_s``).
         track_preset: track preset (``None``: the default).
         substeps: sub-steps per output step, one stream sample each when > 1.
         chunk_samples: samples per generator message.
@@ -150,7 +151,7 @@ def offline_run(*, sample_count: int, seed: int | None = None,
         return simulator.run(rail, flush=False)
     step, stiffness = stiffness_change
     first = simulator.run(rail[:step + simulator.lookahead_steps], flush=False)
-    simulator.set_elastic_layer(stiffness_n_per_m=stiffness)
+    simulator.set_elastic_layer(stiffness_n_per_m=stiffness, ramp_s=ramp_s)
     second = simulator.run(rail[step + simulator.lookahead_steps:], flush=False)
     return RunResult(*(np.concatenate([a, b]) for a, b in zip(
         (first.time_s, first.hub_acceleration_m_per_s2, first.contact_force_n,

@@ -16,6 +16,7 @@ from railvib_ros.graph_runner import wait_for_connections, wait_for_node, wait_f
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import STREAM_QOS
+from railvib_ros.nodes.parameters import node_defaults
 from railvib_ros.step_record import decode_records
 from railvib_ros.stream import chunk_layout, encode_chunk
 
@@ -87,6 +88,7 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
         'integer': (STIFFNESS, 200000000),
         'read-only': ('pacing', 'realtime'),
         'negative damping': ('elastic_layer_damping_n_s_per_m', -1.0),
+        'negative ramp': ('stiffness_ramp_s', -1.0),
     }
     for label, (name, value) in refusals.items():
         result = probe.set_parameter(SIM, name, value)
@@ -100,11 +102,16 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
     assert result.successful, result.reason
     probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
     records = decode_records(probe.records())
-    changed = np.flatnonzero(records.stiffness_n_per_m == 2.0e8)
-    assert changed.size and np.all(records.stiffness_n_per_m[:changed[0]] == 1.0e8)
-    assert np.all(records.stiffness_n_per_m[changed[0]:] == 2.0e8)
-    # the new stiffness acts from its first step: equal to the offline run changed there
-    reference = offline(sample_count=3000, stiffness_change=(int(changed[0]), 2.0e8))
+    # the change ramps over stiffness_ramp_s (nodes.yaml) in stages, from 1e8 to 2e8
+    changed = np.flatnonzero(records.stiffness_n_per_m != 1.0e8)
+    ramp_s = node_defaults(SIM)['stiffness_ramp_s']
+    assert changed.size and ramp_s > 0
+    ramp = records.stiffness_n_per_m[changed[0]:]
+    assert np.all(np.diff(ramp) >= 0) and ramp[0] < 2.0e8 and ramp[-1] == 2.0e8
+    assert np.count_nonzero(ramp < 2.0e8) == pytest.approx(ramp_s / 1e-3, abs=10)
+    # each stage acts from its first step: equal to the offline run changed there
+    reference = offline(sample_count=3000, stiffness_change=(int(changed[0]), 2.0e8),
+                        ramp_s=ramp_s)
     unchanged = offline(sample_count=3000)
     np.testing.assert_allclose(records.hub_acceleration_m_per_s2,
                                reference.hub_acceleration_m_per_s2, atol=1e-9)
