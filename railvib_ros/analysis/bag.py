@@ -3,7 +3,8 @@
 Works on bags written by our recorder and by ``ros2 bag record`` of the step topic: messages
 are std_msgs/msg/Float64MultiArray carrying :data:`railvib_ros.step_record.STEP_FIELDS`.
 Records are returned in step order; a run is split into segments where Ks3 (field
-``elastic_layer_stiffness_n_per_m``) changes or the step index goes back (simulator restart).
+``elastic_layer_stiffness_n_per_m``) changes or the step index goes back (simulator restart);
+a ramped change (consecutive short segments, the simulator's ramp stages) is one transition.
 """
 from __future__ import annotations
 
@@ -72,27 +73,46 @@ def read_step_records(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> StepR
 
 @dataclass(frozen=True)
 class Segment:
-    """Steps [start, stop) of the records with constant Ks3 (N/m) and Cs3 (N·s/m)."""
+    """Steps [start, stop) of the records with constant Ks3 (N/m) and Cs3 (N·s/m).
+
+    A ``transition`` is a ramp between two settled values: Ks3 and Cs3 are those of its first
+    step, and it changes throughout.
+    """
 
     start: int
     stop: int
     stiffness_n_per_m: float
     damping_n_s_per_m: float
+    transition: bool = False
 
 
-def segments(records: StepRecords) -> list[Segment]:
-    """Split the records where Ks3 or Cs3 changes or the step index does not increase."""
+def segments(records: StepRecords, *, transition_steps: int = 0) -> list[Segment]:
+    """Split the records where Ks3 or Cs3 changes or the step index does not increase.
+
+    Consecutive pieces of at most ``transition_steps`` steps between two value changes (the
+    stages of a ramped change) become one transition segment.
+    """
     count = records.time_s.size
     if count == 0:
         return []
+    restart = np.diff(records.step_index) <= 0
     change = ((np.diff(records.stiffness_n_per_m) != 0)
-              | (np.diff(records.damping_n_s_per_m) != 0)
-              | (np.diff(records.step_index) <= 0))
+              | (np.diff(records.damping_n_s_per_m) != 0) | restart)
     bounds = np.concatenate([[0], np.flatnonzero(change) + 1, [count]])
-    return [Segment(start=int(a), stop=int(b),
-                    stiffness_n_per_m=float(records.stiffness_n_per_m[a]),
-                    damping_n_s_per_m=float(records.damping_n_s_per_m[a]))
-            for a, b in zip(bounds[:-1], bounds[1:])]
+    restarts = set((np.flatnonzero(restart) + 1).tolist())
+    found: list[Segment] = []
+    for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+        short = 0 < b - a <= transition_steps and 0 < a and b < count
+        previous = found[-1] if found else None
+        if short and previous is not None and previous.transition and a not in restarts:
+            found[-1] = Segment(previous.start, b, previous.stiffness_n_per_m,
+                                previous.damping_n_s_per_m, transition=True)
+            continue
+        found.append(Segment(start=a, stop=b,
+                             stiffness_n_per_m=float(records.stiffness_n_per_m[a]),
+                             damping_n_s_per_m=float(records.damping_n_s_per_m[a]),
+                             transition=short))
+    return found
 
 
 def output_step_s(records: StepRecords) -> float:

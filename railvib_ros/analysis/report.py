@@ -16,6 +16,7 @@ import numpy as np
 
 from railvib_ros.model.assembly import assemble, modal_frequencies_hz, dominant_dof
 from railvib_ros.model.integrator import newmark_frequency_ratio
+from railvib_ros.model.parameters import Integrator
 
 PAPER_RANGE_MIN_KS3_N_PER_M = 2.4e3
 PAPER_FLUCTUATION_MIN_KS3_N_PER_M = (2.1e3, 3.0e3, 3.3e3)
@@ -51,7 +52,8 @@ def _spread(values: np.ndarray) -> float:
     return float((values.max() - values.min()) / values.min()) if values.min() > 0 else np.inf
 
 
-def _model_facts(params: Any, ks3: np.ndarray, model_step_s: float) -> list[str]:
+def _model_facts(params: Any, ks3: np.ndarray, model_step_s: float,
+                 integrator: Integrator) -> list[str]:
     lines = []
     low = assemble(params.with_elastic_layer(stiffness_n_per_m=float(ks3.min())))
     high = assemble(params.with_elastic_layer(stiffness_n_per_m=float(ks3.max())))
@@ -68,10 +70,14 @@ def _model_facts(params: Any, ks3: np.ndarray, model_step_s: float) -> list[str]
         lines.append(f'- {label} Ks3: hub-on-contact modes {min(hub):.1f}-{max(hub):.1f} Hz, '
                      f'wheelset modes {min(wheelset):.3g}-{max(wheelset):.3g} Hz.')
     hub_hz = 357.0
-    lines.append(f'- Newmark (α = 0.25, δ = 0.5) frequency ratio of a {hub_hz:g} Hz mode: '
-                 f'{newmark_frequency_ratio(hub_hz, model_step_s):.4f} at the {model_step_s:g} s '
-                 f'model step used, {newmark_frequency_ratio(hub_hz, 1e-3):.3f} at the paper\'s '
-                 '1 ms; 1000 Hz excitation at 1 ms would alias (Nyquist 500 Hz).')
+    if integrator is Integrator.EXACT:
+        used = 'none with the exact propagator used'
+    else:
+        used = (f'{newmark_frequency_ratio(hub_hz, model_step_s):.4f} at the {model_step_s:g} s '
+                'model step used')
+    lines.append(f'- Newmark (α = 0.25, δ = 0.5) frequency ratio of a {hub_hz:g} Hz mode: {used}, '
+                 f'{newmark_frequency_ratio(hub_hz, 1e-3):.3f} at the paper\'s 1 ms; 1000 Hz '
+                 'excitation at 1 ms would alias (Nyquist 500 Hz).')
     return lines
 
 
@@ -100,9 +106,10 @@ def write_report(path: Path, result: Any, *, vehicle: Any,
         f'{", ".join(study.track_conditions)}; seeds: {seeds}.',
         f'- Ks3: {ks3_text}; '
         f'{study.duration_s:g} s per run at a {study.output_step_s:g} s output step, '
-        f'{study.integrator.value} integration, linear contact, rail input per sub-step '
-        f'({", ".join(sorted({str(t.substeps) for t in result.tasks}))} sub-steps per output '
-        'step).',
+        f'{study.integrator.value} integration, linear contact, '
+        f'{vehicle.simulation.rail_reconstruction.value} rail between its '
+        f'{", ".join(sorted({str(t.substeps) for t in result.tasks}))} samples per output '
+        'step.',
         f'- Metrics of the `{wheel}` hub over {study.analysis_start_s:g}-{study.duration_s:g} s '
         '(fluctuation coefficient: coefficient of variation of the '
         f'{study.fluctuation_window_s:g} s peak envelope, our definition — the paper gives '
@@ -116,7 +123,7 @@ def write_report(path: Path, result: Any, *, vehicle: Any,
         lines += [f'## Preset `{preset}`', '']
         model_step = study.output_step_s / max(t.substeps for t in result.tasks
                                                if t.preset == preset)
-        lines += _model_facts(params, task.ks3_n_per_m, model_step) + ['']
+        lines += _model_facts(params, task.ks3_n_per_m, model_step, study.integrator) + ['']
         if figures and preset in figures:
             for figure in figures[preset]:
                 relative = os.path.relpath(figure, path.parent)

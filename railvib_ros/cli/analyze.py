@@ -42,13 +42,15 @@ CSV_COLUMNS = SEGMENT_KEYS + WHEEL_METRICS + COMFORT_COLUMNS
 
 
 def segment_rows(records: StepRecords, *, static_load_n: float,
-                 window_s: float = DEFAULT_WINDOW_S) -> list[dict[str, Any]]:
-    """Metrics rows (CSV_COLUMNS) of every segment (:func:`railvib_ros.analysis.bag.segments`)."""
+                 window_s: float = DEFAULT_WINDOW_S,
+                 transition_steps: int = 0) -> list[dict[str, Any]]:
+    """Metrics rows (CSV_COLUMNS) of every settled segment
+    (:func:`railvib_ros.analysis.bag.segments`); ramps between two values are left out."""
     step_s = output_step_s(records)
     rows: list[dict[str, Any]] = []
-    for number, segment in enumerate(segments(records)):
+    for number, segment in enumerate(segments(records, transition_steps=transition_steps)):
         part = slice(segment.start, segment.stop)
-        if segment.stop - segment.start < 2:
+        if segment.stop - segment.start < 2 or segment.transition:
             continue
         accel = records.hub_acceleration_m_per_s2[part]
         try:
@@ -82,7 +84,11 @@ def _analyze(arguments: argparse.Namespace) -> int:
     params = load_vehicle_config(arguments.config).preset(arguments.preset)
     static_load = assemble(params).contact.static_load_n
     window_s = arguments.window_s or load_study().fluctuation_window_s
-    rows = segment_rows(records, static_load_n=static_load, window_s=window_s)
+    # a ramped live change goes in stages of elastic_layer_ramp_stage_s: a transition
+    stage_s = load_vehicle_config(arguments.config).simulation.elastic_layer_ramp_stage_s
+    transition_steps = int(round(2 * stage_s / output_step_s(records)))
+    rows = segment_rows(records, static_load_n=static_load, window_s=window_s,
+                        transition_steps=transition_steps)
     out = Path(arguments.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / 'analysis_metrics.csv'
@@ -92,7 +98,7 @@ def _analyze(arguments: argparse.Namespace) -> int:
         for row in rows:
             writer.writerow({key: _format(value) for key, value in row.items()})
     written = [csv_path]
-    found = segments(records)
+    found = segments(records, transition_steps=transition_steps)
     if not arguments.no_figures:
         from railvib_ros.analysis.figures import bag_time_history_figure
 
@@ -101,8 +107,11 @@ def _analyze(arguments: argparse.Namespace) -> int:
             records.time_s, records.hub_acceleration_m_per_s2, records.contact_force_n,
             changes, records.stiffness_n_per_m, out / 'analysis_time_history.png',
             wheel_names=WHEEL_NAMES, title=f'{arguments.bag}: {arguments.topic}'))
+    ramps = [s for s in found if s.transition]
     print(f'{records.time_s.size} step records, {len(found)} segment(s), '
-          f'{int(records.starved.sum())} starved step(s)')
+          f'{int(records.starved.sum())} starved step(s)'
+          + ''.join(f'; ramp {records.time_s[s.start]:.3f}-{records.time_s[s.stop - 1]:.3f} s '
+                    '(not analysed)' for s in ramps))
     print(f'{"seg":>3s} {"Ks3 N/m":>10s} {"from s":>8s} {"to s":>8s}  {"wheel":14s} '
           f'{"range":>9s} {"rms":>9s} {"fluct":>7s} {"dP/P0":>7s}')
     for row in rows:

@@ -6,7 +6,7 @@ import pytest
 
 from railvib_ros.analysis.bag import output_step_s, read_step_records, read_step_rows, segments
 from railvib_ros.errors import InputFileError
-from railvib_ros.step_record import decode_records
+from railvib_ros.step_record import decode_records, FIELD_COUNT, STEP_FIELDS
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -38,3 +38,19 @@ def test_missing_topic_and_bag_are_one_line_errors(tmp_path, offline_rows, bag_w
     bag = bag_writer(tmp_path / 'short', offline_rows[:, :10][:3])
     with pytest.raises(InputFileError, match='10 values'):
         read_step_rows(bag)
+
+
+def test_a_ramp_is_one_transition_segment() -> None:
+    # 100 steps at 1e8, a ramp of 4 stages of 5 steps, then 100 steps at 2e8: three segments,
+    # the middle one a transition; a lone change is not
+    stiffness = np.concatenate([np.full(100, 1e8), np.repeat(1e8 * 2 ** (np.arange(1, 4) / 4), 5),
+                                np.full(100, 2e8)])
+    rows = np.zeros((stiffness.size, FIELD_COUNT))
+    rows[:, STEP_FIELDS.index('step_index')] = np.arange(1, stiffness.size + 1)
+    rows[:, STEP_FIELDS.index('sim_time_s')] = 1e-3 * np.arange(1, stiffness.size + 1)
+    rows[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')] = stiffness
+    found = segments(decode_records(rows), transition_steps=10)
+    assert [(s.start, s.stop, s.transition) for s in found] == [
+        (0, 100, False), (100, 115, True), (115, 215, False)]
+    assert [(s.start, s.stop) for s in segments(decode_records(rows))] == [
+        (0, 100), (100, 105), (105, 110), (110, 115), (115, 215)]

@@ -3,9 +3,12 @@ from __future__ import annotations
 
 import csv
 
+import pytest
+
 from railvib_ros.cli import demo
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
+from railvib_ros.nodes.parameters import node_defaults
 
 LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
 
@@ -23,9 +26,12 @@ def test_demo_records_and_summarises_a_stiffness_change(tmp_path, capsys):
     assert (run / 'analysis' / 'analysis_time_history.png').is_file()
     with (run / 'analysis' / 'analysis_metrics.csv').open() as stream:
         rows = list(csv.DictReader(stream))
-    # two Ks3 segments (the preset's, then the new value) × 8 wheels, 4000 steps in all but
-    # the last samples', which are the look-ahead of the rail reconstruction
+    # two settled Ks3 segments (the preset's, then the new value) × 8 wheels, 4000 steps in
+    # all but the last samples' (the rail reconstruction's look-ahead) and the ramp between
+    # them (stiffness_ramp_s, not analysed)
     assert sorted({float(row['ks3_n_per_m']) for row in rows}) == [1.0e8, 3.0e8]
     assert len(rows) == 16
     steps = sum(int(row['steps']) for row in rows if row['wheel'] == 'axle1_left')
-    assert steps == 4000 - LOOKAHEAD
+    ramp_steps = round(node_defaults('vehicle_simulator')['stiffness_ramp_s'] / 1e-3)
+    assert steps == pytest.approx(4000 - LOOKAHEAD - ramp_steps, abs=10)
+    assert 'not analysed' in out
