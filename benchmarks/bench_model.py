@@ -10,7 +10,11 @@ rail, Newmark with 10 sub-steps on the smooth rail, nonlinear Hertz) and each in
   at 0.15-0.25 × the input rate;
 - the hub-mode frequency error: the free ringing after a smooth dip (matrix pencil on the
   1 kHz output) against the continuous system's eigenvalues;
-- the cost of one 1 ms step (µs, 5 s of input, this process).
+- the cost of one 1 ms step (µs, 5 s of input, this process);
+- nonlinear Hertz through loss of contact and impact: a 2 mm and a 0.4 mm cosine dip against
+  scipy's Radau on the same nonlinear ODE (max contact-force error in % of P0, RMS hub
+  acceleration error, contact-loss steps), and the cost per step there and on the graph's
+  default track (FRA class 5).
 
 Run with ``.venv/bin/python benchmarks/bench_model.py``.
 """
@@ -24,8 +28,13 @@ import numpy as np
 from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import Reconstruction
-from railvib_ros.model.reference import ringing_frequencies_hz, smooth_rail_errors
+from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.reference import (
+    dip_wheel_samples, hertz_reference, ringing_frequencies_hz, smooth_rail_errors)
 from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
+from railvib_ros.track.presets import load_track_config
+from railvib_ros.track.synthesis import RailProfileSynthesizer
 
 BAND_LOW = (1.0, 3.0, 7.0, 13.0, 25.0, 60.0, 100.0)   # × rate / 1 kHz: up to 0.1 × rate
 BAND_HIGH = (150.0, 250.0)                            # 0.15-0.25 × rate
@@ -49,14 +58,17 @@ def hub_mode_error(params, settings) -> float:
 
 
 def cost_per_step_us(params, settings, per_step: int) -> float:
-    """Wall time of one output step (µs) over 5 s of smooth rail."""
+    """Wall time of one output step (µs) over 5 s of smooth rail, pushed sample by sample."""
     steps = 5000
     times = np.arange(steps * per_step) / (1000.0 * per_step)
     rail = 1e-4 * np.sin(2 * np.pi * 7.0 * times)[:, None] * np.linspace(0.5, 1.0, 8)
     simulator = VehicleSimulator(params=params, settings=settings,
                                  input_samples_per_step=per_step)
+    push = simulator.push
+    samples = list(rail.reshape(steps, per_step, 8))
     started = time.perf_counter()
-    simulator.run(rail.reshape(steps, per_step, 8))
+    for sample in samples:   # what the node does per step
+        push(sample)
     return (time.perf_counter() - started) / steps * 1e6
 
 
@@ -71,7 +83,6 @@ def main() -> None:
             base, rail_reconstruction=Reconstruction.LINEAR),
         'Newmark 10 sub-steps, quintic': dataclasses.replace(
             base, integrator=Integrator.NEWMARK, substeps=10),
-        'hertz scheme (Newmark 10, quintic)': config.scheme('hertz'),
     }
     print(f'{"setting":36s} {"rate":>6s} {"accel ≤0.1fs":>12s} {"force ≤0.1fs":>12s} '
           f'{"accel .15-.25":>13s} {"force .15-.25":>13s} {"hub mode":>9s} {"µs/step":>8s}')
@@ -87,6 +98,43 @@ def main() -> None:
             print(f'{name:36s} {rate / 1000:4.0f}k {100 * low[0]:11.4f}% {100 * low[1]:11.4f}% '
                   f'{100 * high[0]:12.3f}% {100 * high[1]:12.3f}% {100 * mode:8.2f}% '
                   f'{cost:8.1f}')
+    hertz_cases(params, config.scheme('hertz'))
+
+
+def hertz_cases(params, settings) -> None:
+    """Hertz against Radau on two dips, and its cost on the default track."""
+    rail = kernel(settings.rail_reconstruction)
+    print(f'\n{"Hertz case":28s} {"force err (P0)":>14s} {"accel RMS err":>13s} '
+          f'{"lost steps ours/Radau":>22s} {"µs/step":>8s} {"sub-steps/step":>14s}')
+    steps = 250
+    for depth in (2e-3, 0.4e-3):
+        wheels = dip_wheel_samples(params, rail, depth, steps)
+        simulator = VehicleSimulator(params=params, settings=settings)
+        simulator.start_on_rail(wheels[0])
+        started = time.perf_counter()
+        result = simulator.run(wheels[1:])
+        cost = (time.perf_counter() - started) / steps * 1e6
+        accel, force = hertz_reference(simulator.matrices, rail, wheels, settings.output_step_s)
+        part = slice(0, steps - 10)
+        static = simulator.matrices.contact.static_load_n
+        force_error = np.abs(result.contact_force_n[part] - force[part]).max() / static
+        accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[part] - accel[part]) ** 2)
+                              / np.mean(accel[part] ** 2))
+        lost = f'{int(result.contact_lost[part].sum())}/{int((force[part] <= 0).sum())}'
+        print(f'{f"{depth * 1e3:g} mm dip, 0.3 m":28s} {100 * force_error:13.3f}% '
+              f'{100 * accel_error:12.3f}% {lost:>22s} {cost:8.0f} '
+              f'{simulator.substeps_taken / steps:14.1f}')
+    track = load_track_config().preset()
+    _, positions, left, right = RailProfileSynthesizer.from_preset(track).stream(
+        start_m=0.0).next_chunk(5000)
+    wheels = wheel_inputs_from_samples(params, positions, left, right, rail=rail)
+    simulator = VehicleSimulator(params=params, settings=settings)
+    simulator.start_on_rail(wheels[0])
+    started = time.perf_counter()
+    simulator.run(wheels)
+    cost = (time.perf_counter() - started) / len(wheels) * 1e6
+    print(f'{track.name + " (default track)":28s} {"":>14s} {"":>13s} {"":>22s} {cost:8.0f} '
+          f'{simulator.substeps_taken / len(wheels):14.1f}')
 
 
 if __name__ == '__main__':

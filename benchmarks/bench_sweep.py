@@ -41,7 +41,7 @@ def main() -> None:
             for ks3 in task.ks3_n_per_m:
                 simulator = VehicleSimulator(
                     params=task.params.with_elastic_layer(stiffness_n_per_m=ks3),
-                    settings=task.settings)
+                    settings=task.settings, input_samples_per_step=rail.shape[1])
                 started = time.perf_counter()
                 simulator.run(rail)
                 single_s += time.perf_counter() - started

@@ -16,8 +16,8 @@ from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['hertz_reference', 'MultiSineRail', 'ringing_frequencies_hz', 'smooth_rail_errors',
-           'steady_state_motion', 'steady_state_response']
+__all__ = ['dip_wheel_samples', 'hertz_reference', 'MultiSineRail', 'ringing_frequencies_hz',
+           'smooth_rail_errors', 'steady_state_motion', 'steady_state_response']
 
 
 @dataclass(frozen=True)
@@ -215,3 +215,15 @@ def hertz_reference(matrices: SystemMatrices, rail: ReconstructionKernel,
     accel = np.array([derivative(t, x)[n:][HUB_DOFS] for t, x in zip(times, solution.y.T)])
     force = np.array([forces(t, x)[0] for t, x in zip(times, solution.y.T)])
     return accel, force
+
+
+def dip_wheel_samples(params: VehicleParameters, rail: ReconstructionKernel, depth_m: float,
+                      steps: int, *, speed_m_per_s: float = 22.22,
+                      step_s: float = 1e-3) -> np.ndarray:
+    """Wheel rail samples (steps + 1, 8) of a cosine dip: 0.3 m long, 0.2 m ahead of the front
+    axle, ``depth_m`` deep on the left rail and 0.8 of it on the right; row 0 the start."""
+    positions = speed_m_per_s * step_s * np.arange(steps + 1)
+    inside = (positions >= 0.2) & (positions <= 0.5)
+    left = np.where(inside, -0.5 * depth_m * (1 - np.cos(2 * np.pi * (positions - 0.2) / 0.3)),
+                    0.0)
+    return wheel_inputs_from_samples(params, positions, left, 0.8 * left, rail=rail)

@@ -11,30 +11,15 @@ import numpy as np
 import pytest
 
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.model.reference import hertz_reference
+from railvib_ros.model.reference import dip_wheel_samples, hertz_reference
 from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
-
-SPEED_M_PER_S = 22.22
-
-
-def _dip(params, depth_m: float, steps: int) -> np.ndarray:
-    """Wheel rail samples (steps + 1, 8) of a 0.3 m cosine dip 0.2 m ahead of the front axle.
-
-    Left rail depth ``depth_m``, right rail 0.8 of it; sampled at 1 kHz at 22.22 m/s.
-    """
-    positions = SPEED_M_PER_S * 1e-3 * np.arange(steps + 1)
-    inside = (positions >= 0.2) & (positions <= 0.5)
-    left = np.where(inside, -0.5 * depth_m * (1 - np.cos(2 * np.pi * (positions - 0.2) / 0.3)),
-                    0.0)
-    return wheel_inputs_from_samples(params, positions, left, 0.8 * left,
-                                     rail=kernel('quintic_spline'))
 
 
 @pytest.mark.parametrize('depth_m, loses_contact', [(2e-3, True), (0.4e-3, False)])
 def test_dip_against_an_implicit_ode_solver(physical, hertz_settings, depth_m, loses_contact):
     steps = 130                               # the front axle's impact and bounces
-    wheels = _dip(physical, depth_m, steps)
+    wheels = dip_wheel_samples(physical, kernel(hertz_settings.rail_reconstruction), depth_m,
+                               steps)
     simulator = VehicleSimulator(params=physical, settings=hertz_settings)
     simulator.start_on_rail(wheels[0])
     result = simulator.run(wheels[1:])
