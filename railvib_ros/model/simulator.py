@@ -124,7 +124,10 @@ class VehicleSimulator:
         # [X, window]: the operand of the linear step, reused every step
         self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
         self._step_index = 0
-        self._stages: collections.deque = collections.deque()   # (due step, model)
+        self._stages: collections.deque = collections.deque()   # ramp stages still ahead
+        self._stage_steps = 0
+        self._stage_progress = 0
+        self._blended_params: VehicleParameters | None = None
         self._substeps_taken = 0
         self._end_weights = rail_weights(self._rail, input_samples_per_step,
                                          np.array([float(input_samples_per_step)]))[0]
@@ -180,8 +183,8 @@ class VehicleSimulator:
 
     @property
     def params(self) -> VehicleParameters:
-        """The parameters currently in effect."""
-        return self._params
+        """The parameters in effect at the last step (blended Ks3/Cs3 during a ramp)."""
+        return self._blended_params or self._params
 
     @property
     def matrices(self) -> SystemMatrices:
@@ -262,7 +265,9 @@ class VehicleSimulator:
                                           damping_n_s_per_m=damping_n_s_per_m)
         stage_steps = max(1, int(round(self._settings.elastic_layer_ramp_stage_s
                                        / self._settings.output_step_s)))
-        stages = max(1, int(round(ramp_s / (stage_steps * self._settings.output_step_s))))
+        stages = int(round(ramp_s / (stage_steps * self._settings.output_step_s)))
+        if stages == 0:   # at once
+            return ElasticLayerPlan(models=(self.compile(target),), stage_steps=0)
         fractions = np.arange(1, stages + 1) / stages
         k0, k1 = start.elastic_layer_stiffness_n_per_m, target.elastic_layer_stiffness_n_per_m
         c0, c1 = start.elastic_layer_damping_n_s_per_m, target.elastic_layer_damping_n_s_per_m
@@ -273,25 +278,53 @@ class VehicleSimulator:
         return ElasticLayerPlan(models=models, stage_steps=stage_steps)
 
     def apply(self, plan: ElasticLayerPlan) -> None:
-        """Carry out ``plan``: its first stage from the next step on, the others after it.
+        """Carry out ``plan`` from the next step on; replaces what is left of an earlier one.
 
-        Replaces what is left of an earlier plan.
+        A change at once is installed now. A ramp moves from stage to stage over
+        ``stage_steps`` steps each: with linear contact every step blends the outputs of the
+        two stages' propagators linearly (an effective Ks3 moving every step, so no stage
+        switch kicks the hub modes); with Hertz contact each stage is installed whole.
         """
-        self._stages = collections.deque(
-            (self._step_index + index * plan.stage_steps, model)
-            for index, model in enumerate(plan.models))
+        if plan.stage_steps == 0:
+            self._stages.clear()
+            self.install(plan.models[0])
+            return
+        if self._stages and self._stage_progress * 2 >= self._stage_steps:
+            self.install(self._stages[0])   # half-way through a stage: start from its end
+        self._stages = collections.deque(plan.models)
+        self._stage_steps = plan.stage_steps
+        self._stage_progress = 0
 
     def set_elastic_layer(self, *, stiffness_n_per_m: float | None = None,
                           damping_n_s_per_m: float | None = None, ramp_s: float = 0.0) -> None:
         """:meth:`plan_elastic_layer` and :meth:`apply` in one (see there)."""
         self.apply(self.plan_elastic_layer(stiffness_n_per_m=stiffness_n_per_m,
                                            damping_n_s_per_m=damping_n_s_per_m, ramp_s=ramp_s))
-        self._install_due_stages()
 
-    def _install_due_stages(self) -> None:
-        stages = self._stages
-        while stages and stages[0][0] <= self._step_index:
-            self.install(stages.popleft()[1])
+    def _advance_ramp(self) -> float | None:
+        """Move a ramp on by one step; the blend weight of the next stage, if blending."""
+        self._stage_progress += 1
+        following = self._stages[0]
+        if self._output_matrix is None or following.output_matrix is None:
+            if self._stage_progress == 1:            # Hertz: each stage installed whole
+                self.install(following)
+            return None
+        weight = self._stage_progress / self._stage_steps
+        start, end = self._params, following.params
+        self._blended_params = start.with_elastic_layer(
+            stiffness_n_per_m=start.elastic_layer_stiffness_n_per_m ** (1 - weight)
+            * end.elastic_layer_stiffness_n_per_m ** weight,
+            damping_n_s_per_m=(1 - weight) * start.elastic_layer_damping_n_s_per_m
+            + weight * end.elastic_layer_damping_n_s_per_m)
+        return weight
+
+    def _finish_stage(self) -> None:
+        if self._stage_progress == self._stage_steps:
+            following = self._stages.popleft()
+            if self._output_matrix is not None:
+                self.install(following)
+            self._stage_progress = 0
+            self._blended_params = None
 
     def start_on_rail(self, rail_heights_m: np.ndarray, *, tolerance_m: float = 1e-14,
                       max_iterations: int = 50) -> None:
@@ -394,8 +427,6 @@ class VehicleSimulator:
             raise ValueError(f'push takes {self._per_step} sample(s) of 8 heights, '
                              f'got {rows.shape[0]}')
         self._pushed += 1
-        if self._stages:
-            self._install_due_stages()
         count = self._sample_count
         self._samples[count:count + self._per_step] = rows
         self._sample_count = count + self._per_step
@@ -408,11 +439,14 @@ class VehicleSimulator:
         return result
 
     def _step(self, window: np.ndarray) -> StepResult:
+        weight = self._advance_ramp() if self._stages else None
         if self._output_matrix is not None:
             operand = self._step_operand
             operand[:3 * DOF_COUNT] = self._state
             operand[3 * DOF_COUNT:] = window.ravel()
             outputs = self._output_matrix @ operand
+            if weight is not None:
+                outputs += weight * (self._stages[0].output_matrix @ operand - outputs)
             self._state = outputs[_STATE]
             end_rail = outputs[_END_RAIL]
             force = self._static_load_n + outputs[_FORCE]
@@ -427,6 +461,8 @@ class VehicleSimulator:
             floor = self._floor_map @ self._state[2 * DOF_COUNT:]
         self._last_rail = end_rail
         self._step_index += 1
+        if self._stages:
+            self._finish_stage()
         return StepResult(time_s=self.time_s,
                           hub_acceleration_m_per_s2=self._state[_HUB_ACCEL],
                           contact_force_n=force, contact_lost=lost,

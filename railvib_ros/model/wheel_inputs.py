@@ -41,11 +41,12 @@ class WheelInputBuffer:
         self._offsets = np.arange(-rail.history, rail.lookahead + 2)
         self._span_m = float(self._trailing_m.max())
         self._positions = np.empty(capacity)
-        self._left = np.empty(capacity)
-        self._right = np.empty(capacity)
+        self._rails = np.empty((capacity, 2))        # left, right
         self._start = 0
         self._end = 0
-        self._heights = np.zeros(2 * AXLE_COUNT)
+        # at a steady speed every axle keeps its fraction of a sample: weights are reused
+        self._fraction_key = b''
+        self._weights = np.zeros((self._trailing_m.size, 1, self._offsets.size))
 
     @property
     def latest_position_m(self) -> float | None:
@@ -57,8 +58,7 @@ class WheelInputBuffer:
         if self._end == self._positions.shape[0]:
             self._compact()
         self._positions[self._end] = position_m
-        self._left[self._end] = left_m
-        self._right[self._end] = right_m
+        self._rails[self._end] = left_m, right_m
         self._end += 1
 
     def _compact(self) -> None:
@@ -71,32 +71,42 @@ class WheelInputBuffer:
         count = self._end - start
         if count >= self._positions.shape[0]:
             raise OverflowError('wheel input buffer too small for the axle spread')
-        for array in (self._positions, self._left, self._right):
+        for array in (self._positions, self._rails):
             array[:count] = array[start:self._end]
         self._start, self._end = 0, count
+
+    def _weights_at(self, fraction: np.ndarray) -> np.ndarray:
+        """(axles, 1, window) weights; a wheel at a sample (to 1e-9) takes the sample itself."""
+        key = fraction.tobytes()
+        if key != self._fraction_key:
+            weights = self._rail.weights_at(fraction)
+            history = self._rail.history
+            for axle, value in enumerate(fraction):
+                if value < _AT_SAMPLE or value > 1.0 - _AT_SAMPLE:
+                    weights[axle] = 0.0
+                    weights[axle, history + (value > 0.5)] = 1.0
+            self._fraction_key, self._weights = key, weights[:, None, :]
+        return self._weights
 
     def heights_at(self, front_position_m: float) -> np.ndarray:
         """Rail heights under the 8 wheels when the front axle is at ``front_position_m``."""
         positions = self._positions[self._start:self._end]
+        rails = self._rails[self._start:self._end]
         last = len(positions) - 1
+        if last == 0:
+            return np.tile(rails[0], len(self._trailing_m))
         query = front_position_m - self._trailing_m
-        start = np.clip(np.searchsorted(positions, query, side='right') - 1, 0, max(last - 1, 0))
-        spacing = positions[np.minimum(start + 1, last)] - positions[start]
-        fraction = np.divide(query - positions[start], spacing,
-                             out=np.zeros_like(query), where=spacing > 0)
-        fraction = np.clip(fraction, 0.0, 1.0)
-        at_start = fraction < _AT_SAMPLE
-        at_end = fraction > 1.0 - _AT_SAMPLE
-        weights = self._rail.weights_at(fraction)
-        weights[at_start | at_end] = 0.0
-        window = np.clip(start[:, None] + self._offsets, 0, last)
-        exact = np.where(at_end, np.minimum(start + 1, last), start)
-        heights = self._heights
-        for side, values in enumerate((self._left[self._start:self._end],
-                                       self._right[self._start:self._end])):
-            smooth = np.einsum('aw,aw->a', weights, values[window])
-            heights[side::2] = np.where(at_start | at_end, values[exact], smooth)
-        return heights.copy()
+        # np.clip costs several µs on 4 values; minimum/maximum do the same here
+        start = np.minimum(np.maximum(np.searchsorted(positions, query, side='right') - 1, 0),
+                           last - 1)
+        low = positions[start]
+        fraction = (query - low) / (positions[start + 1] - low)
+        # rounded to 1e-9 of a sample (a 1e-9 relative change of a weight at most), so that a
+        # steady stream reuses the weights
+        fraction = np.round(np.minimum(np.maximum(fraction, 0.0), 1.0), 9)
+        window = np.minimum(np.maximum(start[:, None] + self._offsets, 0), last)
+        values = rails[window]                                          # (axles, window, 2)
+        return (self._weights_at(fraction) @ values).ravel()
 
 
 def wheel_inputs_from_samples(params: VehicleParameters, positions_m: np.ndarray,

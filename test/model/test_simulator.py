@@ -170,6 +170,9 @@ def test_a_ramp_goes_in_stages(physical, settings):
     seen = []
     for _ in range(30):
         seen.append(sim.push(np.zeros(8)) and sim.params.elastic_layer_stiffness_n_per_m)
-    assert seen[:6] == [stiffness[0]] * 5 + [stiffness[1]] and seen[-1] == 4e8
+    # the effective Ks3 moves every step, through each stage's value at the stage's end
+    assert np.all(np.diff(seen[:20]) > 0) and np.all(np.diff(seen[19:]) == 0)
+    np.testing.assert_allclose(seen[4:20:5], stiffness, rtol=1e-12)
+    assert seen[-1] == 4e8 and sim.params.elastic_layer_stiffness_n_per_m == 4e8
     with pytest.raises(ParameterRangeError, match='ramp'):
         sim.plan_elastic_layer(stiffness_n_per_m=2e8, ramp_s=-1.0)
