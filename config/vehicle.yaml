@@ -97,9 +97,9 @@ simulation:
   # hertz: a step is retaken with finer sub-steps while its error estimate (the difference
   # of the contact force between the two sub-step sizes it is taken with) exceeds this (N)
   hertz_tolerance_n: 50.0
-  # a ramped live change of Ks3/Cs3 goes in stages this far apart (s); each stage compiles
-  # the system again (~1-2 ms linear) before the ramp starts
-  elastic_layer_ramp_stage_s: 0.005
+  # a ramped live change of Ks3/Cs3 compiles the system at stages this far apart (s, ~2 ms
+  # each, linear contact) and blends between neighbouring stages every step
+  elastic_layer_ramp_stage_s: 0.05
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
 
 # Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).

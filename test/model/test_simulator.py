@@ -161,18 +161,20 @@ def test_a_ramped_stiffness_change_shows_no_switching_transient(physical, settin
 
 def test_a_ramp_goes_in_stages(physical, settings):
     sim = VehicleSimulator(params=physical, settings=settings)
-    plan = sim.plan_elastic_layer(stiffness_n_per_m=4e8, ramp_s=0.02)
+    stage = int(round(settings.elastic_layer_ramp_stage_s / settings.output_step_s))
+    plan = sim.plan_elastic_layer(stiffness_n_per_m=4e8, ramp_s=4 * stage * 1e-3)
     stiffness = [model.params.elastic_layer_stiffness_n_per_m for model in plan.models]
-    # 0.02 s in stages of elastic_layer_ramp_stage_s (5 ms): 1e8 × 4^(1/4), …, 4e8
+    # four stages of elastic_layer_ramp_stage_s: 1e8 × 4^(1/4), …, 4e8
     np.testing.assert_allclose(stiffness, 1e8 * 4.0 ** (np.arange(1, 5) / 4), rtol=1e-12)
     sim.run(np.zeros((20, 8)), flush=False)    # past the look-ahead: one step per push
     sim.apply(plan)
     seen = []
-    for _ in range(30):
+    for _ in range(5 * stage):
         seen.append(sim.push(np.zeros(8)) and sim.params.elastic_layer_stiffness_n_per_m)
     # the effective Ks3 moves every step, through each stage's value at the stage's end
-    assert np.all(np.diff(seen[:20]) > 0) and np.all(np.diff(seen[19:]) == 0)
-    np.testing.assert_allclose(seen[4:20:5], stiffness, rtol=1e-12)
+    ramp = 4 * stage
+    assert np.all(np.diff(seen[:ramp]) > 0) and np.all(np.diff(seen[ramp - 1:]) == 0)
+    np.testing.assert_allclose(seen[stage - 1:ramp:stage], stiffness, rtol=1e-12)
     assert seen[-1] == 4e8 and sim.params.elastic_layer_stiffness_n_per_m == 4e8
     with pytest.raises(ParameterRangeError, match='ramp'):
         sim.plan_elastic_layer(stiffness_n_per_m=2e8, ramp_s=-1.0)

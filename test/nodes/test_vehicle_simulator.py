@@ -212,19 +212,21 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
                                    lambda message: None, STREAM_QOS)
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000 - LOOKAHEAD
                      and probe.statuses[-1]['waiting_for_input'], timeout_s=60.0)
+    # a publisher that exits drops what its readers have not acknowledged yet: on a loaded
+    # host the recorder may lag by seconds, so let it drain before the graph stops
+    probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
+    probe.wait(3.0)
     codes = graph_runner.stop()
     assert codes == {graph.RECORDER_NODE: 0, SIM: 0, TRACK: 0}, recorder.stderr()
     _no_tracebacks(graph_runner)
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         stamps: dict[str, list[int]] = {topic: [] for topic in graph.TYPED_TOPICS}
-        receive_ns = []
-        for connection, timestamp, raw in reader.messages():
+        for connection, _, raw in reader.messages(
+                connections=[c for c in reader.connections if c.topic in stamps]):
             if connection.topic in stamps:
                 stamp = reader.deserialize(raw, connection.msgtype).header.stamp
                 stamps[connection.topic].append(stamp.sec * 10 ** 9 + stamp.nanosec)
-            elif connection.topic == graph.STEP_TOPIC:
-                receive_ns.append(timestamp)
     steps = counts[graph.STEP_TOPIC]
     assert counts[graph.IRREGULARITY_TOPIC] == 300  # 3 s of 10-sample chunks
     assert steps == 3000 - LOOKAHEAD  # the 3 s of stream; then the model waits for more
@@ -233,16 +235,14 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
         assert 0 <= steps - counts[topic] <= 1, topic
         assert stamps[topic][0] == 1_000_000, topic                      # step 1 at 1 ms
         np.testing.assert_array_equal(np.diff(stamps[topic]), 1_000_000)  # 1 ms, no gap
-    # achieved rate: the model kept pace with the wall clock — slope of step index against
-    # receive time in the bag (a fit: the machine's 50-400 ms stalls delay single messages)
+    # the model kept pace with the wall clock: its steps run on absolute 1 ms deadlines and
+    # a loop more than max_catch_up_s behind would skip steps (when the recorder received
+    # them says nothing about that: on a loaded host it lags by seconds and catches up)
     status = probe.statuses[-1]
     assert status['skipped_steps'] == 0, status
     # no lasting starvation (a stall longer than the generator's lead may empty the queue
     # for a few ms; the stamps above stay gapless either way)
     assert status['starved_s'] < 0.1, status
-    receive_s = (np.array(receive_ns) - receive_ns[0]) * 1e-9
-    rate_hz = np.polyfit(receive_s, np.arange(len(receive_s)), 1)[0]
-    assert rate_hz == pytest.approx(1000.0, rel=0.03)
     records = read_step_records(bag)
     np.testing.assert_array_equal(records.step_index, np.arange(1, steps + 1))
     assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
