@@ -30,7 +30,7 @@ from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import Reconstruction
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.reference import (
-    dip_wheel_samples, hertz_reference, ringing_frequencies_hz, smooth_rail_errors)
+    dip_wheel_samples, hertz_reference, hub_ringing_frequencies_hz, smooth_rail_errors)
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.track.presets import load_track_config
@@ -42,19 +42,8 @@ BAND_HIGH = (150.0, 250.0)                            # 0.15-0.25 × rate
 
 def hub_mode_error(params, settings) -> float:
     """Relative error of the hub ringing frequency seen in the 1 kHz output."""
-    samples = np.zeros((400, 8))
-    samples[100:121, 0] = -5e-6 * (1 - np.cos(2 * np.pi * np.arange(21) / 20))
-    simulator = VehicleSimulator(params=params, settings=settings)
-    accel = simulator.run(samples).hub_acceleration_m_per_s2[140:240, 0]
-    estimated = ringing_frequencies_hz(accel, settings.output_step_s, order=16)
-    matrices = simulator.matrices
-    n = matrices.mass.shape[0]
-    inverse_mass = 1.0 / np.diag(matrices.mass)
-    state = np.block([[np.zeros((n, n)), np.eye(n)],
-                      [-inverse_mass[:, None] * matrices.stiffness,
-                       -inverse_mass[:, None] * matrices.damping]])
-    true_hz = np.abs(np.linalg.eigvals(state).imag).max() / (2 * np.pi)
-    return float(estimated[np.argmin(np.abs(estimated - true_hz))] / true_hz - 1.0)
+    estimated, true_hz = hub_ringing_frequencies_hz(params, settings)
+    return estimated / true_hz - 1.0
 
 
 def cost_per_step_us(params, settings, per_step: int) -> float:

@@ -16,8 +16,9 @@ from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['dip_wheel_samples', 'hertz_reference', 'MultiSineRail', 'ringing_frequencies_hz',
-           'smooth_rail_errors', 'steady_state_motion', 'steady_state_response']
+__all__ = ['dip_wheel_samples', 'hertz_reference', 'hub_ringing_frequencies_hz', 'MultiSineRail',
+           'ringing_frequencies_hz', 'smooth_rail_errors', 'steady_state_motion',
+           'steady_state_response']
 
 
 @dataclass(frozen=True)
@@ -227,3 +228,28 @@ def dip_wheel_samples(params: VehicleParameters, rail: ReconstructionKernel, dep
     left = np.where(inside, -0.5 * depth_m * (1 - np.cos(2 * np.pi * (positions - 0.2) / 0.3)),
                     0.0)
     return wheel_inputs_from_samples(params, positions, left, 0.8 * left, rail=rail)
+
+
+def hub_ringing_frequencies_hz(params: VehicleParameters,
+                               settings: SimulationSettings) -> tuple[float, float]:
+    """The hub ringing frequency seen in the output, and the continuous system's (Hz).
+
+    A smooth 20 ms, 5 µm dip under one wheel, then a level rail: the hub rings freely; its
+    frequency is estimated from the 1 kHz hub acceleration by the matrix pencil
+    (:func:`ringing_frequencies_hz`, the estimate nearest the truth) and compared with the
+    highest damped natural frequency of the continuous state matrix (eigenvalues, no time
+    stepping: the hub-on-contact modes).
+    """
+    samples = np.zeros((400, 8))
+    samples[100:121, 0] = -5e-6 * (1 - np.cos(2 * np.pi * np.arange(21) / 20))
+    simulator = VehicleSimulator(params=params, settings=settings)
+    accel = simulator.run(samples).hub_acceleration_m_per_s2[140:240, 0]
+    estimated = ringing_frequencies_hz(accel, settings.output_step_s, order=16)
+    matrices = simulator.matrices
+    n = matrices.mass.shape[0]
+    inverse_mass = 1.0 / np.diag(matrices.mass)
+    state = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-inverse_mass[:, None] * matrices.stiffness,
+                       -inverse_mass[:, None] * matrices.damping]])
+    true_hz = float(np.abs(np.linalg.eigvals(state).imag).max() / (2 * np.pi))
+    return float(estimated[np.argmin(np.abs(estimated - true_hz))]), true_hz

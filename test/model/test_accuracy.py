@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railvib_ros.model.reference import ringing_frequencies_hz, smooth_rail_errors
-from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.reference import hub_ringing_frequencies_hz, smooth_rail_errors
 
 
 @pytest.mark.parametrize('rate_hz', [1000.0, 10000.0])
@@ -36,26 +35,12 @@ def test_the_paper_scheme_is_several_percent_off(physical, vehicle_config):
     assert accel > 0.02 and force > 0.05, (accel, force)
 
 
-def test_hub_modes_ring_at_their_true_frequency(physical, settings):
-    # a smooth 20 ms dip under one wheel, then a level rail: the hub rings freely; its
-    # frequency from the 1 kHz output against the damped hub-on-contact frequency of the
-    # continuous state matrix (eigenvalues, no time stepping)
-    samples = np.zeros((400, 8))
-    dip = 0.5 * (1 - np.cos(2 * np.pi * np.arange(21) / 20))
-    samples[100:121, 0] = -1e-5 * dip
-    simulator = VehicleSimulator(params=physical, settings=settings)
-    result = simulator.run(samples)
-    ringing = result.hub_acceleration_m_per_s2[140:240, 0]
-    estimated = ringing_frequencies_hz(ringing, settings.output_step_s, order=16)
-    matrices = simulator.matrices
-    n = matrices.mass.shape[0]
-    inverse_mass = 1.0 / np.diag(matrices.mass)
-    state_matrix = np.block([[np.zeros((n, n)), np.eye(n)],
-                             [-inverse_mass[:, None] * matrices.stiffness,
-                              -inverse_mass[:, None] * matrices.damping]])
-    eigenvalues = np.linalg.eigvals(state_matrix)
-    hub_poles = eigenvalues[np.abs(eigenvalues.imag) / (2 * np.pi) > 300.0]
-    true_hz = np.abs(hub_poles.imag).max() / (2 * np.pi)
+def test_hub_modes_ring_at_their_true_frequency(physical, settings, vehicle_config):
+    # the free ringing after a smooth dip, against the continuous system's eigenvalues
+    estimated, true_hz = hub_ringing_frequencies_hz(physical, settings)
     assert 350.0 < true_hz < 400.0
-    nearest = estimated[np.argmin(np.abs(estimated - true_hz))]
-    assert abs(nearest / true_hz - 1.0) < 0.005, (nearest, true_hz)
+    assert abs(estimated / true_hz - 1.0) < 0.005, (estimated, true_hz)
+    # the paper's Newmark at 1 ms rings at 2·atan(ωh/2)/(ωh) of it: the test can tell
+    paper, _ = hub_ringing_frequencies_hz(physical, vehicle_config.scheme('paper'))
+    assert paper / true_hz == pytest.approx(
+        2 * np.arctan(np.pi * true_hz * 1e-3) / (2 * np.pi * true_hz * 1e-3), rel=0.005)
