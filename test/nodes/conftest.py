@@ -1,7 +1,6 @@
 """Fixtures for the graph tests: the offline reference run and a probe on the graph."""
 from __future__ import annotations
 
-import dataclasses
 import json
 import threading
 import time
@@ -119,7 +118,8 @@ def probe(ros_node) -> Iterator[Probe]:
 def offline_run(*, sample_count: int, seed: int | None = None,
                 stiffness_change: tuple[int, float] | None = None,
                 track_preset: str | None = None, substeps: int = 1,
-                chunk_samples: int = CHUNK_SAMPLES, ramp_s: float = 0.0) -> RunResult:
+                chunk_samples: int = CHUNK_SAMPLES, ramp_s: float = 0.0,
+                scheme: str = '') -> RunResult:
     """The core's run on the default vehicle preset, fed exactly as the generator streams.
 
     Args:
@@ -130,6 +130,7 @@ def offline_run(*, sample_count: int, seed: int | None = None,
         track_preset: track preset (``None``: the default).
         substeps: sub-steps per output step, one stream sample each when > 1.
         chunk_samples: samples per generator message.
+        scheme: named scheme of vehicle.yaml ('' = the default settings).
     """
     vehicle = load_vehicle_config()
     params = vehicle.preset()
@@ -138,7 +139,7 @@ def offline_run(*, sample_count: int, seed: int | None = None,
     stream = synthesizer.stream(start_m=0.0)
     chunks = [stream.next_chunk(chunk_samples) for _ in range(sample_count // chunk_samples)]
     positions, left, right = (np.concatenate([c[i] for c in chunks]) for i in (1, 2, 3))
-    settings = dataclasses.replace(vehicle.simulation, substeps=substeps)
+    settings = vehicle.settings(scheme=scheme, substeps=substeps)
     rail = wheel_inputs_from_samples(params, positions, left, right,
                                      rail=kernel(settings.rail_reconstruction))
     if substeps > 1:

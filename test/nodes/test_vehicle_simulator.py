@@ -32,9 +32,11 @@ def _no_tracebacks(runner) -> None:
         assert 'Traceback' not in node.stderr(), node.stderr()
 
 
-def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline):
-    # lock-step: one step per input sample, deterministic; same seed and preset as offline
-    graph_runner.start(SIM, parameters={'pacing': 'lockstep'})
+@pytest.mark.parametrize('scheme', ['', 'hertz'])
+def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline, scheme):
+    # lock-step: one step per input sample, deterministic; same seed and preset as offline,
+    # with linear and with nonlinear Hertz contact
+    graph_runner.start(SIM, parameters={'pacing': 'lockstep', 'scheme': scheme})
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'duration_s': 2.0, 'rate_scale': 2.0, 'seed': 11})
     probe.wait_until(lambda: len(probe.steps) >= 2000 - LOOKAHEAD, timeout_s=30.0)
@@ -42,7 +44,7 @@ def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline):
     records = decode_records(probe.records())
     assert len(records.step_index) == 2000 - LOOKAHEAD
     np.testing.assert_array_equal(records.step_index, np.arange(1, 2001 - LOOKAHEAD))
-    reference = offline(sample_count=2000, seed=11)
+    reference = offline(sample_count=2000, seed=11, scheme=scheme)
     np.testing.assert_allclose(records.hub_acceleration_m_per_s2,
                                reference.hub_acceleration_m_per_s2, rtol=0, atol=1e-9)
     np.testing.assert_allclose(records.contact_force_n, reference.contact_force_n,
