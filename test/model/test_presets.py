@@ -81,3 +81,32 @@ def test_bad_simulation_settings_and_yaml(tmp_path):
 def test_unknown_preset_lists_known(vehicle_config):
     with pytest.raises(ConfigError, match='known: paper_as_printed, physical'):
         vehicle_config.preset('maglev')
+
+
+@pytest.mark.parametrize('where, key, value, reason', [
+    ('simulation', 'rail_reconstruction', 'cubic',
+     'simulation: rail_reconstruction: must be one of linear, quintic_spline'),
+    ('simulation', 'hertz_tolerance_n', 0.0, 'hertz_tolerance_n: must be > 0'),
+    ('paper', 'integrator', 'runge_kutta', 'schemes.paper: integrator: must be one of'),
+    ('paper', 'step_size', 1e-3, 'schemes.paper: step_size: unknown key'),
+])
+def test_bad_reconstruction_or_scheme_gives_one_line_error(tmp_path, where, key, value,
+                                                           reason):
+    data = _raw()
+    (data['simulation'] if where == 'simulation' else data['schemes'][where])[key] = value
+    path = tmp_path / 'vehicle.yaml'
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError) as error:
+        load_vehicle_config(path)
+    assert '\n' not in str(error.value) and reason in str(error.value), str(error.value)
+
+
+def test_schemes_and_overrides(vehicle_config):
+    paper = vehicle_config.scheme('paper')
+    assert (paper.integrator.value, paper.substeps, paper.rail_reconstruction.value) == (
+        'newmark', 1, 'linear')
+    assert vehicle_config.settings(scheme='paper', substeps=10).substeps == 10
+    with pytest.raises(ConfigError, match="unknown scheme 'fast' \\(known: hertz, paper\\)"):
+        vehicle_config.scheme('fast')
+    with pytest.raises(ConfigError, match='rail_reconstruction: unknown value'):
+        vehicle_config.settings(rail_reconstruction='cubic')

@@ -255,6 +255,9 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     ({'vehicle_preset': 'maglev'}, "unknown preset 'maglev'"),
     ({'vehicle_config_file': '/nonexistent/vehicle.yaml'}, 'cannot read'),
     ({'input_samples_per_step': 3}, 'input_samples_per_step: must be 1 or equal to substeps'),
+    ({'rail_reconstruction': 'cubic'}, 'rail_reconstruction must be one of'),
+    ({'scheme': 'fast'}, "unknown scheme 'fast'"),
+    ({'contact_model': 'hertz', 'integrator': 'newmark'}, 'use integrator exact'),
 ])
 def test_bad_configuration_stops_start_up_with_one_line(graph_runner, override, message):
     node = graph_runner.start(SIM, parameters=override)
