@@ -75,14 +75,20 @@ def main() -> None:
     }
     print(f'{"setting":36s} {"rate":>6s} {"accel ≤0.1fs":>12s} {"force ≤0.1fs":>12s} '
           f'{"accel .15-.25":>13s} {"force .15-.25":>13s} {"hub mode":>9s} {"µs/step":>8s}')
+    # Hertz against the linear truth at an amplitude where the Hertz curve is its tangent to
+    # ~1e-4 (0.1 µm: Δδ/(4δ0) with δ0 = 75 µm): what is left is the scheme's own error
+    settings['hertz scheme, 0.1 µm rail'] = config.scheme('hertz')
     for name, setting in settings.items():
         mode = hub_mode_error(params, setting)
+        amplitude = 1e-7 if setting.contact_model.value == 'hertz' else 1e-4
         for rate in (1000.0, 10000.0):
             per_step = int(round(rate / 1000.0))
             current = dataclasses.replace(setting, substeps=max(setting.substeps, per_step))
             scale = rate / 1000.0
-            low = smooth_rail_errors(params, current, rate, scale * np.array(BAND_LOW))
-            high = smooth_rail_errors(params, current, rate, scale * np.array(BAND_HIGH))
+            low = smooth_rail_errors(params, current, rate, scale * np.array(BAND_LOW),
+                                     amplitude_m=amplitude)
+            high = smooth_rail_errors(params, current, rate, scale * np.array(BAND_HIGH),
+                                      amplitude_m=amplitude)
             cost = cost_per_step_us(params, current, per_step)
             print(f'{name:36s} {rate / 1000:4.0f}k {100 * low[0]:11.4f}% {100 * low[1]:11.4f}% '
                   f'{100 * high[0]:12.3f}% {100 * high[1]:12.3f}% {100 * mode:8.2f}% '

@@ -36,7 +36,7 @@ from railvib_ros.model.reconstruction import ReconstructionKernel
 __all__ = ['HertzStepper', 'HertzStep']
 
 MAX_LEVEL = 6                   # 64 sub-steps per input interval (15.6 µs at 1 kHz input)
-_NEWTON_TOLERANCE_M = 1e-13     # hub displacement residual: 0.15 mN of contact force
+_NEWTON_TOLERANCE_M = 1e-11     # hub displacement residual: 15 mN of contact force
 # the hub DOFs are the last 8 (assembly.DOF_NAMES): a slice is a view, cheaper than indexing
 _HUBS = slice(int(HUB_DOFS[0]), int(HUB_DOFS[-1]) + 1)
 _NEWTON_ITERATIONS = 50
@@ -86,6 +86,7 @@ class HertzStepper:
         self._levels = [self._level(load, interval_s, level) for level in range(MAX_LEVEL + 1)]
         self._level_now = 0
         self._substeps = 0
+        self._identity = np.eye(HUB_DOFS.size)
 
     def _level(self, load: np.ndarray, interval_s: float, level: int) -> _Level:
         m = self._matrices
@@ -139,7 +140,7 @@ class HertzStepper:
             coarse, coarse_count = self._run(level, start, start_rail_m, polynomials)
             fine, fine_count = self._run(level + 1, start, start_rail_m, polynomials)
             self._substeps += coarse_count + fine_count
-            estimate_n = self._k_h * float(np.max(np.abs(fine[HUB_DOFS] - coarse[HUB_DOFS])))
+            estimate_n = self._k_h * float(np.abs(fine[_HUBS] - coarse[_HUBS]).max())
             if estimate_n <= self._tolerance_n or level + 1 == MAX_LEVEL:
                 break
             level = min(level + 2, MAX_LEVEL - 1)
@@ -170,7 +171,7 @@ class HertzStepper:
         static_load = contact.static_load_n
         k_h = self._k_h
         hubs = _HUBS
-        identity = np.eye(hubs.stop - hubs.start)
+        identity = self._identity
         flat_size = polynomials[0].size
         operand = np.empty(2 * DOF_COUNT + flat_size + identity.shape[0])
         x = start
@@ -192,7 +193,7 @@ class HertzStepper:
                     remainder = (coefficient * np.maximum(compression, 0.0) * root - static_load
                                  - k_h * (compression - offset0))
                     residual = hub - hub_linear - level.hub_from_end @ remainder
-                    if np.max(np.abs(residual)) < _NEWTON_TOLERANCE_M:
+                    if np.abs(residual).max() < _NEWTON_TOLERANCE_M:
                         break
                     jacobian = identity + level.hub_from_end * (1.5 * coefficient * root - k_h)
                     hub = hub - dgesv(jacobian, residual)[2]

@@ -106,17 +106,18 @@ def steady_state_motion(matrices: SystemMatrices, rail: MultiSineRail,
 
 def smooth_rail_errors(params: VehicleParameters, settings: SimulationSettings, rate_hz: float,
                        frequencies_hz: np.ndarray | list[float], *, duration_s: float = 0.6,
-                       speed_m_per_s: float = 22.22) -> tuple[float, float]:
+                       speed_m_per_s: float = 22.22,
+                       amplitude_m: float = 1e-4) -> tuple[float, float]:
     """Relative RMS errors of the simulator's hub accelerations and contact-force fluctuations.
 
-    A multi-sine rail (amplitudes ∝ 1/f, random phases, right rail 0.7 × the left with other
-    phases) is sampled at ``rate_hz`` under the front axle, mapped to the wheels and stepped
+    A multi-sine rail (amplitudes ``amplitude_m`` × f_0/f, random phases, right rail 0.7 × the
+    left with other phases) is sampled at ``rate_hz`` under the front axle, mapped to the wheels and stepped
     from the exact steady state; the outputs are compared with :func:`steady_state_response`.
     """
     per_step = int(round(rate_hz * settings.output_step_s))
     frequencies = np.asarray(frequencies_hz, dtype=float)
     rng = np.random.default_rng(1)
-    amplitude = 1e-4 * frequencies[0] / frequencies
+    amplitude = amplitude_m * frequencies[0] / frequencies
     rail = MultiSineRail(frequencies, amplitude * np.exp(2j * np.pi * rng.random(len(amplitude))),
                          0.7 * amplitude * np.exp(2j * np.pi * rng.random(len(amplitude))),
                          trailing_distances_m(params) / speed_m_per_s)
