@@ -2,7 +2,7 @@
 
 The simulator publishes it as std_msgs/Float64MultiArray on the step topic (one message per
 1 ms step, layout label :data:`FIELDS_LABEL`), the recorder stores it, and the bag analysis
-decodes it with :func:`decode_records`. Layout (:data:`STEP_FIELDS`, 32 values):
+decodes it with :func:`decode_records`. Layout (:data:`STEP_FIELDS`, 34 values):
 
 ====  =======================================================================
 0     sim_time_s: model time at the end of the step (s)
@@ -15,6 +15,10 @@ decodes it with :func:`decode_records`. Layout (:data:`STEP_FIELDS`, 32 values):
 28-30 car_floor_{front,centre,rear}_m_per_s2: car floor vertical accelerations (m/s²)
 31    starved: 1 on the first step after the simulator had to wait for track input (real time
       was lost there: the stamps go on 1 ms apart, the wall clock did not), else 0
+32    segment: the stream segment (0, 1, …): a new one begins where the stream restarted or
+      moved, and the model started again at rest there (:mod:`railvib_ros.stream`)
+33    bridged: 1 where the step's rail was partly synthesised (a short gap in the stream
+      bridged, or the end of a segment continued past its last sample), else 0
 ====  =======================================================================
 """
 from __future__ import annotations
@@ -33,7 +37,7 @@ STEP_FIELDS: tuple[str, ...] = (
     + tuple(f'contact_force_{wheel}_n' for wheel in WHEEL_NAMES)
     + tuple(f'contact_lost_{wheel}' for wheel in WHEEL_NAMES)
     + tuple(f'{point}_m_per_s2' for point in FLOOR_POINT_NAMES)
-    + ('starved',))
+    + ('starved', 'segment', 'bridged'))
 FIELD_COUNT = len(STEP_FIELDS)
 FIELDS_LABEL = 'step:' + ','.join(STEP_FIELDS)
 _WHEELS = len(WHEEL_NAMES)
@@ -42,10 +46,13 @@ _FORCE = slice(_ACCEL.stop, _ACCEL.stop + _WHEELS)
 _LOST = slice(_FORCE.stop, _FORCE.stop + _WHEELS)
 _FLOOR = slice(_LOST.stop, _LOST.stop + len(FLOOR_POINT_NAMES))
 _STARVED = STEP_FIELDS.index('starved')
+_SEGMENT = STEP_FIELDS.index('segment')
+_BRIDGED = STEP_FIELDS.index('bridged')
 
 
 def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: float,
-                  damping_n_s_per_m: float, starved: bool, out: np.ndarray) -> np.ndarray:
+                  damping_n_s_per_m: float, starved: bool, out: np.ndarray, segment: int = 0,
+                  bridged: bool = False) -> np.ndarray:
     """Fill ``out`` (FIELD_COUNT floats) with one step's record and return it."""
     out[0] = result.time_s
     out[1] = step_index
@@ -56,6 +63,8 @@ def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: flo
     out[_LOST] = result.contact_lost
     out[_FLOOR] = result.floor_acceleration_m_per_s2
     out[_STARVED] = float(starved)
+    out[_SEGMENT] = segment
+    out[_BRIDGED] = float(bridged)
     return out
 
 
@@ -72,6 +81,8 @@ class StepRecords:
     contact_lost: np.ndarray
     floor_acceleration_m_per_s2: np.ndarray
     starved: np.ndarray
+    segment: np.ndarray
+    bridged: np.ndarray
 
 
 def decode_records(rows: np.ndarray) -> StepRecords:
@@ -88,4 +99,6 @@ def decode_records(rows: np.ndarray) -> StepRecords:
                        hub_acceleration_m_per_s2=rows[:, _ACCEL],
                        contact_force_n=rows[:, _FORCE], contact_lost=rows[:, _LOST] > 0.5,
                        floor_acceleration_m_per_s2=rows[:, _FLOOR],
-                       starved=rows[:, _STARVED] > 0.5)
+                       starved=rows[:, _STARVED] > 0.5,
+                       segment=rows[:, _SEGMENT].astype(np.int64),
+                       bridged=rows[:, _BRIDGED] > 0.5)

@@ -60,8 +60,9 @@ def _step_windows(rail: np.ndarray, reconstruction: ReconstructionKernel) -> np.
     per_step = 1 if rail.ndim == 2 else rail.shape[1]
     samples = rail.reshape(-1, WHEEL_COUNT)
     lookahead_steps = -(-reconstruction.lookahead // per_step)
+    recent = np.vstack([np.zeros((4, WHEEL_COUNT)), samples])[-4:]
     padded = np.vstack([np.zeros((reconstruction.history + 1, WHEEL_COUNT)), samples,
-                        continuation(samples, lookahead_steps * per_step)])
+                        continuation(recent, lookahead_steps * per_step)])
     window = step_window(reconstruction, per_step)
     views = np.lib.stride_tricks.sliding_window_view(padded, (window, WHEEL_COUNT))[:, 0]
     return views[:rail.shape[0] * per_step:per_step].reshape(rail.shape[0], -1)

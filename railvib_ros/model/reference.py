@@ -111,8 +111,9 @@ def smooth_rail_errors(params: VehicleParameters, settings: SimulationSettings, 
     """Relative RMS errors of the simulator's hub accelerations and contact-force fluctuations.
 
     A multi-sine rail (amplitudes ``amplitude_m`` × f_0/f, random phases, right rail 0.7 × the
-    left with other phases) is sampled at ``rate_hz`` under the front axle, mapped to the wheels and stepped
-    from the exact steady state; the outputs are compared with :func:`steady_state_response`.
+    left with other phases) is sampled at ``rate_hz`` under the front axle, mapped to the
+    wheels and stepped from the exact steady state; the outputs are compared with
+    :func:`steady_state_response`.
     """
     per_step = int(round(rate_hz * settings.output_step_s))
     frequencies = np.asarray(frequencies_hz, dtype=float)

@@ -22,6 +22,7 @@ _STATE = slice(0, 3 * DOF_COUNT)
 _END_RAIL = slice(3 * DOF_COUNT, 3 * DOF_COUNT + WHEEL_COUNT)
 _FORCE = slice(3 * DOF_COUNT + WHEEL_COUNT, 3 * DOF_COUNT + 2 * WHEEL_COUNT)
 _FLOOR = slice(3 * DOF_COUNT + 2 * WHEEL_COUNT, None)
+_CONTINUATION_ROWS = 4  # the cubic continuation past a run's last sample uses this many
 FLOOR_POINT_NAMES = ('car_floor_front', 'car_floor_centre', 'car_floor_rear')
 
 
@@ -120,6 +121,8 @@ class VehicleSimulator:
         # are the level rail before the first sample
         self._samples = np.zeros((self._window + 2 * input_samples_per_step, WHEEL_COUNT))
         self._sample_count = self._rail.history + 1
+        # the last samples pushed (level before the first): what flush continues
+        self._recent = np.zeros((_CONTINUATION_ROWS, WHEEL_COUNT))
         self._pushed = 0
         # [X, window]: the operand of the linear step, reused every step
         self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
@@ -339,6 +342,19 @@ class VehicleSimulator:
         """
         if self._pushed:
             raise RuntimeError('start_on_rail is only valid before the first push')
+        self._rest_on(rail_heights_m, tolerance_m=tolerance_m, max_iterations=max_iterations)
+
+    def restart_on_rail(self, rail_heights_m: np.ndarray) -> None:
+        """Begin a new segment: at rest in static equilibrium on these heights, level behind.
+
+        What is still waiting for look-ahead is dropped (:meth:`flush` takes those steps
+        first); the step index and model time go on.
+        """
+        self._sample_count = self._rail.history + 1
+        self._rest_on(rail_heights_m)
+
+    def _rest_on(self, rail_heights_m: np.ndarray, *, tolerance_m: float = 1e-14,
+                 max_iterations: int = 50) -> None:
         m = self._matrices
         rail = np.asarray(rail_heights_m, dtype=float)
         q = np.zeros(DOF_COUNT)
@@ -360,10 +376,11 @@ class VehicleSimulator:
                 break
         else:
             raise RuntimeError('start_on_rail: Newton did not converge')
-        self._state[:] = 0.0
+        self._state = np.zeros(3 * DOF_COUNT)   # a new array: results hold views of the old
         self._state[:DOF_COUNT] = q
         self._last_rail = rail.copy()
         self._samples[:self._sample_count] = rail
+        self._recent = np.tile(rail, (_CONTINUATION_ROWS, 1))
 
     def resume(self, *, displacement: np.ndarray, velocity: np.ndarray,
                rail_history_m: np.ndarray) -> None:
@@ -388,6 +405,8 @@ class VehicleSimulator:
         self._state[:DOF_COUNT] = displacement
         self._state[DOF_COUNT:2 * DOF_COUNT] = velocity
         self._samples[:self._sample_count] = history
+        self._recent = np.vstack([np.tile(history[0], (_CONTINUATION_ROWS, 1)),
+                                  history])[-_CONTINUATION_ROWS:]
         self._last_rail = history[-1].copy()
         self._state[2 * DOF_COUNT:] = self._equilibrium_acceleration()
 
@@ -429,6 +448,7 @@ class VehicleSimulator:
         self._pushed += 1
         count = self._sample_count
         self._samples[count:count + self._per_step] = rows
+        self._recent = np.vstack([self._recent, rows])[-_CONTINUATION_ROWS:]
         self._sample_count = count + self._per_step
         if self._sample_count < self._window:
             return None
@@ -468,21 +488,24 @@ class VehicleSimulator:
                           contact_force_n=force, contact_lost=lost,
                           floor_acceleration_m_per_s2=floor)
 
+    def flush(self) -> list[StepResult]:
+        """Take the steps still waiting for look-ahead, on the rail continued smoothly past
+        the last sample (:func:`continuation`); the run ends there (or restarts on a rail)."""
+        continued = continuation(self._recent, self._lookahead_steps * self._per_step)
+        rows = continued.reshape(-1, self._per_step, WHEEL_COUNT)
+        return [result for result in map(self.push, rows) if result is not None]
+
     def run(self, rail_heights_m: np.ndarray, *, flush: bool = True) -> RunResult:
         """Push (N, 8) or (N, input_samples_per_step, 8) rail samples; return their steps.
 
-        With ``flush`` the run ends there: the steps still waiting for look-ahead are taken
-        on the rail continued smoothly past the last sample (:func:`continuation`), so N steps
-        come back.
-        Without it the steps whose look-ahead is still missing stay pending for the next
-        :meth:`push` or :meth:`run` (as in a stream), and fewer may come back.
+        With ``flush`` the run ends there (:meth:`flush`), so N steps come back. Without it the
+        steps whose look-ahead is still missing stay pending for the next :meth:`push` or
+        :meth:`run` (as in a stream), and fewer may come back.
         """
         rail_heights_m = np.asarray(rail_heights_m, dtype=float)
-        samples = rail_heights_m.reshape(-1, WHEEL_COUNT)
-        padding = continuation(samples, self._lookahead_steps * self._per_step if flush else 0
-                               ).reshape((-1,) + rail_heights_m.shape[1:])
-        results = [result for samples in (rail_heights_m, padding)
-                   for result in map(self.push, samples) if result is not None]
+        results = [result for result in map(self.push, rail_heights_m) if result is not None]
+        if flush:
+            results += self.flush()
         return RunResult(
             time_s=np.array([r.time_s for r in results]),
             hub_acceleration_m_per_s2=np.array([r.hub_acceleration_m_per_s2 for r in results]
