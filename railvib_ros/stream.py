@@ -1,10 +1,30 @@
-"""The irregularity stream protocol, without ROS: chunk layout, validation, order tracking.
+"""The irregularity stream protocol, without ROS: chunk layout, validation, continuity.
 
 A chunk is a std_msgs/Float64MultiArray with two layout dimensions, ``samples`` (n) and
 ``index,position_m,left_m,right_m`` (4), and 4·n values in row-major order: per sample, the
 sample index since the generator started, the front-axle track position (m) and the left and
-right rail heights (m). The generator encodes with :func:`chunk_layout` and the simulator
-checks every chunk with :class:`StreamMonitor` before anything reaches the model.
+right rail heights (m). The first dimension's label may carry the stream's identity and sample
+rate, ``samples;stream=<id>;rate_hz=<rate>`` (our generator always sends both). The generator
+encodes with :func:`chunk_layout` and the simulator checks every chunk with
+:class:`StreamMonitor` before anything reaches the model.
+
+Continuity (what the simulator does with each chunk, :class:`Verdict`):
+
+- the next chunk in order is accepted; its first position must follow the last one by about
+  one sample spacing (within half a spacing);
+- a gap of at most ``max_bridge_samples`` missing samples, with positions that agree with it,
+  is bridged: the missing samples are synthesised on the straight line between the samples on
+  either side and flagged (``bridged``), so the rail never steps;
+- a new stream (another stream id, or index 0 from a generator without ids) is a *restart*:
+  a new segment begins, on which the model starts again at rest in static equilibrium; a
+  chunk of a stream that was replaced is ``stale``;
+- a chunk too far ahead in index or position is refused (``implausible``) and kept as a
+  candidate: if the next chunk continues the candidate, the stream has really moved and a new
+  segment begins with both (``resync``); if it continues the old stream the candidate was a
+  stray and is forgotten — either way the stream recovers within one chunk;
+- a chunk behind the expected index (reordered, duplicate, or an old stream's stray) is
+  dropped as ``stale``; one at another sample rate than the simulator's is refused
+  (``rate_mismatch``), as are malformed and non-finite ones.
 """
 from __future__ import annotations
 
@@ -13,14 +33,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+__all__ = ['CheckedChunk', 'chunk_layout', 'encode_chunk', 'StreamCounters', 'StreamMonitor',
+           'Verdict']
+
 SAMPLES_LABEL = 'samples'
 FIELDS_LABEL = 'index,position_m,left_m,right_m'
 FIELD_COUNT = 4
+_POSITION_TOLERANCE = 0.5       # of a sample spacing: what "follows" means for positions
+_RATE_TOLERANCE = 1e-6          # relative
 
 
-def chunk_layout(sample_count: int) -> list[tuple[str, int, int]]:
+def chunk_layout(sample_count: int, *, stream_id: str = '',
+                 rate_hz: float = 0.0) -> list[tuple[str, int, int]]:
     """Layout dimensions (label, size, stride) of a chunk of ``sample_count`` samples."""
-    return [(SAMPLES_LABEL, sample_count, sample_count * FIELD_COUNT),
+    label = SAMPLES_LABEL
+    if stream_id:
+        label += f';stream={stream_id}'
+    if rate_hz:
+        label += f';rate_hz={rate_hz:.17g}'
+    return [(label, sample_count, sample_count * FIELD_COUNT),
             (FIELDS_LABEL, FIELD_COUNT, FIELD_COUNT)]
 
 
@@ -31,46 +62,83 @@ def encode_chunk(first_index: int, positions_m: np.ndarray, left_m: np.ndarray,
     return np.column_stack([indices, positions_m, left_m, right_m]).ravel()
 
 
-class Verdict(str, enum.Enum):
-    """What the simulator does with a chunk."""
+def _header(label: str) -> dict[str, str] | None:
+    """The ``key=value`` fields of a samples label, or ``None`` if it is not one."""
+    name, *fields = label.split(';')
+    if name != SAMPLES_LABEL:
+        return None
+    pairs = [entry.split('=', 1) for entry in fields]
+    if any(len(pair) != 2 for pair in pairs):
+        return None
+    return dict(pairs)
 
-    ACCEPTED = 'accepted'      # in order: all samples queued
-    GAP = 'gap'                # later than expected: queued, the missing samples are counted
-    RESTART = 'restart'        # index back to 0: the generator restarted, spliced on
-    STALE = 'stale'            # earlier than expected (reordered or duplicate): dropped
-    MALFORMED = 'malformed'    # wrong layout, size or order inside the chunk: dropped
-    NON_FINITE = 'non_finite'  # NaN or infinity: dropped
+
+class Verdict(str, enum.Enum):
+    """What the simulator does with a chunk (see the module docstring)."""
+
+    ACCEPTED = 'accepted'            # in order: queued
+    GAP = 'gap'                      # a short gap: bridged, the bridged samples flagged
+    RESTART = 'restart'              # a new stream: a new segment
+    RESYNC = 'resync'                # the stream moved (confirmed by the next chunk): new segment
+    IMPLAUSIBLE = 'implausible'      # too far ahead in index or position: refused, a candidate
+    STALE = 'stale'                  # behind the expected index: dropped
+    RATE_MISMATCH = 'rate_mismatch'  # another sample rate than the simulator's: refused
+    MALFORMED = 'malformed'          # wrong layout, size or order inside the chunk: dropped
+    NON_FINITE = 'non_finite'        # NaN or infinity: dropped
 
 
 @dataclass
 class StreamCounters:
-    """Per-verdict chunk counts and the number of samples missing in gaps."""
+    """Per-verdict chunk counts, samples missing in gaps and samples synthesised to bridge."""
 
     chunks: dict[str, int] = field(default_factory=lambda: {v.value: 0 for v in Verdict})
     missing_samples: int = 0
+    bridged_samples: int = 0
 
 
 @dataclass(frozen=True)
 class CheckedChunk:
-    """A verdict and, unless the chunk was dropped, its samples (n, 3): position, left, right.
+    """A verdict and, unless the chunk was refused, the samples to queue.
 
-    Positions are already shifted so that a restarted stream continues after the last one.
+    Attributes:
+        samples: (n, 4): position (m), left and right rail height (m), bridged flag (0/1);
+            ``None`` when the chunk is dropped or refused.
+        new_segment: the samples begin a new segment (the model starts again at rest).
+        reason: why a chunk was not simply accepted.
     """
 
     verdict: Verdict
     samples: np.ndarray | None
+    new_segment: bool = False
     reason: str = ''
 
 
-class StreamMonitor:
-    """Validates chunks and keeps the stream in order (see :class:`Verdict`)."""
+@dataclass(frozen=True)
+class _Chunk:
+    stream_id: str
+    first: int
+    rows: np.ndarray          # (n, 3): position, left, right
 
-    def __init__(self) -> None:
+
+class StreamMonitor:
+    """Validates chunks and keeps the stream continuous (see :class:`Verdict`).
+
+    Args:
+        rate_hz: the sample rate the consumer integrates at; a stream that states another is
+            refused (``None``: not checked).
+        max_bridge_samples: the longest gap (missing samples) that is bridged.
+    """
+
+    def __init__(self, *, rate_hz: float | None = None, max_bridge_samples: int = 50) -> None:
         self.counters = StreamCounters()
+        self._rate_hz = rate_hz
+        self._max_bridge = max_bridge_samples
+        self._stream_id = ''
         self._next_index: int | None = None
-        self._last_position_m: float | None = None
-        self._offset_m = 0.0
+        self._last = np.zeros(3)                  # position, left, right of the last sample
         self._spacing_m = 0.0
+        self._candidate: _Chunk | None = None
+        self._retired: set[str] = set()            # ids of streams that were replaced
 
     def check(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
         """Classify one chunk given its layout labels and sizes and its data array."""
@@ -79,39 +147,108 @@ class StreamMonitor:
         return result
 
     def _classify(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
-        if labels != [SAMPLES_LABEL, FIELDS_LABEL] or len(sizes) != 2 or sizes[1] != FIELD_COUNT:
-            return CheckedChunk(Verdict.MALFORMED, None, f'layout {labels} {sizes}')
+        header = _header(labels[0]) if len(labels) == 2 else None
+        if header is None or labels[1] != FIELDS_LABEL or len(sizes) != 2 \
+                or sizes[1] != FIELD_COUNT:
+            return CheckedChunk(Verdict.MALFORMED, None, reason=f'layout {labels} {sizes}')
         count = sizes[0]
         if count < 1 or data.size != count * FIELD_COUNT:
             return CheckedChunk(Verdict.MALFORMED, None,
-                                f'{data.size} values for {count} samples')
+                                reason=f'{data.size} values for {count} samples')
         if not np.all(np.isfinite(data)):
-            return CheckedChunk(Verdict.NON_FINITE, None, 'NaN or infinite value')
+            return CheckedChunk(Verdict.NON_FINITE, None, reason='NaN or infinite value')
+        rate = header.get('rate_hz')
+        if self._rate_hz and rate is not None:
+            try:
+                stated = float(rate)
+            except ValueError:
+                return CheckedChunk(Verdict.MALFORMED, None, reason=f'rate_hz {rate!r}')
+            if abs(stated - self._rate_hz) > _RATE_TOLERANCE * self._rate_hz:
+                return CheckedChunk(Verdict.RATE_MISMATCH, None,
+                                    reason=f'stream at {stated:g} Hz, simulator integrates '
+                                    f'{self._rate_hz:g} Hz samples')
         rows = data.reshape(count, FIELD_COUNT)
-        indices, positions = rows[:, 0], rows[:, 1]
+        indices = rows[:, 0]
         if (np.any(indices != np.round(indices)) or np.any(np.diff(indices) != 1.0)
-                or np.any(np.diff(positions) <= 0.0)):
+                or np.any(np.diff(rows[:, 1]) <= 0.0)):
             return CheckedChunk(Verdict.MALFORMED, None,
-                                'indices not consecutive or positions not increasing')
-        first = int(indices[0])
-        verdict = Verdict.ACCEPTED
-        if self._next_index is not None:
-            if first == 0 and self._next_index > 0:
-                verdict = Verdict.RESTART
-                # continue the new stream one sample spacing after the last position
-                self._offset_m = self._last_position_m + self._spacing_m - positions[0]
-            elif first < self._next_index:
-                return CheckedChunk(Verdict.STALE, None,
-                                    f'index {first}, expected {self._next_index}')
-            elif first > self._next_index:
-                verdict = Verdict.GAP
-                self.counters.missing_samples += first - self._next_index
-        samples = rows[:, 1:].copy()
-        samples[:, 0] += self._offset_m
-        if self._last_position_m is not None and samples[0, 0] <= self._last_position_m:
-            return CheckedChunk(Verdict.MALFORMED, None, 'position does not advance')
-        if count > 1:
-            self._spacing_m = float(samples[1, 0] - samples[0, 0])
-        self._next_index = first + count
-        self._last_position_m = float(samples[-1, 0])
-        return CheckedChunk(verdict, samples)
+                                reason='indices not consecutive or positions not increasing')
+        chunk = _Chunk(header.get('stream', ''), int(indices[0]), rows[:, 1:].copy())
+        return self._order(chunk)
+
+    def _order(self, chunk: _Chunk) -> CheckedChunk:
+        if self._next_index is None:
+            return self._begin(chunk, Verdict.ACCEPTED, [chunk])
+        if chunk.stream_id in self._retired:
+            return CheckedChunk(Verdict.STALE, None,
+                                reason=f'chunk of the earlier stream {chunk.stream_id}')
+        if chunk.stream_id != self._stream_id or (
+                not chunk.stream_id and chunk.first == 0 and self._next_index > 0):
+            return self._begin(chunk, Verdict.RESTART, [chunk], reason='new stream')
+        candidate = self._candidate
+        if candidate is not None and self._continues(chunk, candidate):
+            return self._begin(chunk, Verdict.RESYNC, [candidate, chunk],
+                               reason=f'stream moved to index {candidate.first}')
+        if chunk.first < self._next_index:
+            return CheckedChunk(Verdict.STALE, None,
+                                reason=f'index {chunk.first}, expected {self._next_index}')
+        missing = chunk.first - self._next_index
+        expected_m = self._last[0] + self._spacing_m * (missing + 1)
+        agrees = (abs(chunk.rows[0, 0] - expected_m) <= _POSITION_TOLERANCE * self._spacing_m
+                  if self._spacing_m > 0 else chunk.rows[0, 0] > self._last[0])
+        if missing > self._max_bridge or not agrees:
+            self._candidate = chunk
+            return CheckedChunk(Verdict.IMPLAUSIBLE, None, reason=(
+                f'index {chunk.first} at {chunk.rows[0, 0]:.6g} m, expected index '
+                f'{self._next_index} at {self._last[0] + self._spacing_m:.6g} m '
+                f'(bridging at most {self._max_bridge} samples)'))
+        self._candidate = None
+        bridge = self._bridge(chunk.rows[0], missing)
+        self.counters.missing_samples += missing
+        self.counters.bridged_samples += missing
+        samples = np.vstack([bridge, self._flagged(chunk.rows, 0.0)])
+        self._advance(chunk)
+        return CheckedChunk(Verdict.GAP if missing else Verdict.ACCEPTED, samples,
+                            reason=f'{missing} samples bridged' if missing else '')
+
+    def _continues(self, chunk: _Chunk, previous: _Chunk) -> bool:
+        """``chunk`` follows ``previous`` directly (index and position)."""
+        rows = previous.rows
+        spacing = rows[-1, 0] - rows[-2, 0] if len(rows) > 1 else self._spacing_m
+        step_m = chunk.rows[0, 0] - rows[-1, 0]
+        return (chunk.stream_id == previous.stream_id
+                and chunk.first == previous.first + len(rows)
+                and (abs(step_m - spacing) <= _POSITION_TOLERANCE * spacing if spacing > 0
+                     else step_m > 0))
+
+    def _begin(self, chunk: _Chunk, verdict: Verdict, chunks: list[_Chunk], *,
+               reason: str = '') -> CheckedChunk:
+        """Start a new segment with ``chunks`` (consecutive)."""
+        if self._stream_id and chunk.stream_id != self._stream_id:
+            self._retired.add(self._stream_id)
+        self._stream_id = chunk.stream_id
+        self._candidate = None
+        self._next_index = None
+        for part in chunks:
+            self._advance(part)
+        samples = np.vstack([self._flagged(part.rows, 0.0) for part in chunks])
+        return CheckedChunk(verdict, samples, new_segment=True, reason=reason)
+
+    def _advance(self, chunk: _Chunk) -> None:
+        rows = chunk.rows
+        if len(rows) > 1:
+            self._spacing_m = float(rows[1, 0] - rows[0, 0])
+        elif self._next_index is not None:
+            self._spacing_m = float(rows[0, 0] - self._last[0]) / (
+                chunk.first - self._next_index + 1)
+        self._next_index = chunk.first + len(rows)
+        self._last = rows[-1].copy()
+
+    def _bridge(self, first: np.ndarray, missing: int) -> np.ndarray:
+        """``missing`` samples on the straight line from the last sample to ``first``."""
+        weights = (np.arange(1, missing + 1) / (missing + 1))[:, None]
+        return self._flagged(self._last + weights * (first - self._last), 1.0)
+
+    @staticmethod
+    def _flagged(rows: np.ndarray, flag: float) -> np.ndarray:
+        return np.hstack([rows, np.full((len(rows), 1), flag)])

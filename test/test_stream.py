@@ -1,4 +1,4 @@
-"""The irregularity stream protocol: layout, validation, gaps, reordering, restarts."""
+"""The irregularity stream protocol: layout, validation and continuity, case by case."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,61 +7,121 @@ import pytest
 from railvib_ros.stream import chunk_layout, encode_chunk, StreamMonitor, Verdict
 
 SPACING_M = 0.02
+RATE_HZ = 1000.0
 
 
-def _chunk(first, count=10, start_m=None, left=None):
+def _chunk(first, count=10, start_m=None, left=None, stream_id='a', rate_hz=RATE_HZ):
     positions = (first if start_m is None else start_m) * SPACING_M + SPACING_M * np.arange(
         count)
-    heights = np.full(count, 1e-4) if left is None else left
-    layout = chunk_layout(count)
+    heights = 1e-4 * np.sin(positions) if left is None else left
+    layout = chunk_layout(count, stream_id=stream_id, rate_hz=rate_hz)
     return ([d[0] for d in layout], [d[1] for d in layout],
             encode_chunk(first, positions, heights, -heights))
 
 
+def _monitor(**kwargs):
+    return StreamMonitor(rate_hz=RATE_HZ, max_bridge_samples=20, **kwargs)
+
+
 def test_in_order_chunks_are_accepted_and_decoded():
-    monitor = StreamMonitor()
+    monitor = _monitor()
     first = monitor.check(*_chunk(0))
     second = monitor.check(*_chunk(10))
     assert first.verdict is second.verdict is Verdict.ACCEPTED
-    np.testing.assert_allclose(second.samples[:, 0], SPACING_M * np.arange(10, 20))
-    np.testing.assert_allclose(second.samples[:, 1:], [[1e-4, -1e-4]] * 10)
+    assert first.new_segment and not second.new_segment
+    positions = SPACING_M * np.arange(10, 20)
+    np.testing.assert_allclose(second.samples[:, 0], positions)
+    np.testing.assert_allclose(second.samples[:, 1], 1e-4 * np.sin(positions))
+    np.testing.assert_array_equal(second.samples[:, 3], 0.0)   # not bridged
     assert monitor.counters.chunks['accepted'] == 2
 
 
-def test_gap_is_accepted_and_missing_samples_counted():
-    monitor = StreamMonitor()
+def test_a_short_gap_is_bridged_on_a_straight_line_and_flagged():
+    monitor = _monitor()
     monitor.check(*_chunk(0))
-    result = monitor.check(*_chunk(30))
-    assert result.verdict is Verdict.GAP
-    assert monitor.counters.missing_samples == 20
+    result = monitor.check(*_chunk(20))                        # 10 samples missing
+    assert result.verdict is Verdict.GAP and not result.new_segment
+    assert len(result.samples) == 20
+    np.testing.assert_array_equal(result.samples[:10, 3], 1.0)
+    np.testing.assert_array_equal(result.samples[10:, 3], 0.0)
+    np.testing.assert_allclose(result.samples[:, 0], SPACING_M * np.arange(10, 30))
+    last, first = 1e-4 * np.sin(9 * SPACING_M), 1e-4 * np.sin(20 * SPACING_M)
+    np.testing.assert_allclose(result.samples[:10, 1],
+                               last + (first - last) * np.arange(1, 11) / 11)
+    assert monitor.counters.missing_samples == monitor.counters.bridged_samples == 10
 
 
-@pytest.mark.parametrize('first', [0 + 5, 10])
-def test_stale_or_duplicate_chunk_is_dropped(first):
-    monitor = StreamMonitor()
+def test_a_long_gap_begins_a_new_segment_once_the_stream_confirms_it():
+    monitor = _monitor()
     monitor.check(*_chunk(0))
-    monitor.check(*_chunk(10))
-    monitor.check(*_chunk(20))
+    far = monitor.check(*_chunk(100))                          # 90 missing > 20
+    assert far.verdict is Verdict.IMPLAUSIBLE and far.samples is None
+    moved = monitor.check(*_chunk(110))
+    assert moved.verdict is Verdict.RESYNC and moved.new_segment
+    np.testing.assert_allclose(moved.samples[:, 0], SPACING_M * np.arange(100, 120))
+    assert monitor.check(*_chunk(120)).verdict is Verdict.ACCEPTED
+
+
+@pytest.mark.parametrize('stray', [
+    {'first': 1_000_000},                                      # index far ahead
+    {'first': 10, 'start_m': 50_000_000},                      # position far ahead (1e6 m)
+    {'first': 10, 'start_m': 13},                              # position a few samples off
+])
+def test_a_single_stray_chunk_is_refused_and_the_stream_goes_on(stray):
+    monitor = _monitor()
+    monitor.check(*_chunk(0))
+    assert monitor.check(*_chunk(**stray)).verdict is Verdict.IMPLAUSIBLE
+    after = monitor.check(*_chunk(10))                         # the real stream continues
+    assert after.verdict is Verdict.ACCEPTED and not after.new_segment
+    assert monitor.check(*_chunk(20)).verdict is Verdict.ACCEPTED
+
+
+@pytest.mark.parametrize('first', [0, 5, 10])
+def test_stale_duplicate_or_old_index_0_chunk_is_dropped(first):
+    monitor = _monitor()
+    for index in (0, 10, 20):
+        monitor.check(*_chunk(index))
     assert monitor.check(*_chunk(first)).verdict is Verdict.STALE
     assert monitor.check(*_chunk(30)).verdict is Verdict.ACCEPTED
 
 
-def test_restart_is_spliced_after_the_last_position():
-    monitor = StreamMonitor()
+def test_a_new_stream_is_a_restart_and_a_new_segment():
+    monitor = _monitor()
     monitor.check(*_chunk(0))
     monitor.check(*_chunk(10))
-    result = monitor.check(*_chunk(0))
-    assert result.verdict is Verdict.RESTART
-    np.testing.assert_allclose(result.samples[:, 0], SPACING_M * np.arange(20, 30))
-    follow = monitor.check(*_chunk(10))
-    assert follow.verdict is Verdict.ACCEPTED
-    np.testing.assert_allclose(follow.samples[0, 0], SPACING_M * 30)
+    result = monitor.check(*_chunk(0, start_m=500, stream_id='b'))
+    assert result.verdict is Verdict.RESTART and result.new_segment
+    np.testing.assert_allclose(result.samples[:, 0], SPACING_M * np.arange(500, 510))
+    assert monitor.check(*_chunk(10, start_m=510, stream_id='b')).verdict is Verdict.ACCEPTED
+    # a stray of the replaced stream is stale: it neither restarts nor splices anything
+    assert monitor.check(*_chunk(20, stream_id='a')).verdict is Verdict.STALE
+    assert monitor.check(*_chunk(20, start_m=520, stream_id='b')).verdict is Verdict.ACCEPTED
+
+
+def test_index_0_without_stream_ids_is_a_restart():
+    monitor = _monitor()
+    monitor.check(*_chunk(0, stream_id=''))
+    monitor.check(*_chunk(10, stream_id=''))
+    assert monitor.check(*_chunk(0, stream_id='')).verdict is Verdict.RESTART
+
+
+def test_another_sample_rate_is_refused_with_a_reason():
+    monitor = _monitor()
+    monitor.check(*_chunk(0))
+    result = monitor.check(*_chunk(10, rate_hz=2000.0))
+    assert result.verdict is Verdict.RATE_MISMATCH and result.samples is None
+    assert '2000 Hz' in result.reason and '1000 Hz' in result.reason
+    assert monitor.check(*_chunk(10)).verdict is Verdict.ACCEPTED
+    # a stream that states no rate is not checked
+    assert monitor.check(*_chunk(20, rate_hz=0.0)).verdict is Verdict.ACCEPTED
 
 
 def test_malformed_and_non_finite_are_dropped():
-    monitor = StreamMonitor()
+    monitor = _monitor()
     labels, sizes, data = _chunk(0)
     assert monitor.check(['x', 'y'], sizes, data).verdict is Verdict.MALFORMED
+    assert monitor.check(['samples;stream', labels[1]], sizes, data).verdict \
+        is Verdict.MALFORMED
     assert monitor.check(labels, [10, 3], data).verdict is Verdict.MALFORMED
     assert monitor.check(labels, sizes, data[:-1]).verdict is Verdict.MALFORMED
     shuffled = data.reshape(10, 4)[::-1].ravel()
@@ -71,7 +131,13 @@ def test_malformed_and_non_finite_are_dropped():
     assert monitor.check(labels, sizes, poisoned).verdict is Verdict.NON_FINITE
     poisoned[6] = np.inf
     assert monitor.check(labels, sizes, poisoned).verdict is Verdict.NON_FINITE
-    assert monitor.counters.chunks['malformed'] == 4
+    assert monitor.counters.chunks['malformed'] == 5
     assert monitor.counters.chunks['non_finite'] == 2
     # nothing dropped moved the expected index
     assert monitor.check(*_chunk(0)).verdict is Verdict.ACCEPTED
+
+
+def test_one_sample_chunks_learn_the_spacing():
+    monitor = _monitor()
+    verdicts = [monitor.check(*_chunk(index, count=1)).verdict for index in range(5)]
+    assert verdicts == [Verdict.ACCEPTED] * 5

@@ -3,8 +3,9 @@
 Works on bags written by our recorder and by ``ros2 bag record`` of the step topic: messages
 are std_msgs/msg/Float64MultiArray carrying :data:`railvib_ros.step_record.STEP_FIELDS`.
 Records are returned in step order; a run is split into segments where Ks3 (field
-``elastic_layer_stiffness_n_per_m``) changes or the step index goes back (simulator restart);
-a ramped change (consecutive short segments, the simulator's ramp stages) is one transition.
+``elastic_layer_stiffness_n_per_m``) changes, the stream segment changes or the step index
+goes back (simulator restart); a ramped change (consecutive short segments, the simulator's
+ramp stages) and the settling time of each stream segment are transitions.
 """
 from __future__ import annotations
 
@@ -75,8 +76,8 @@ def read_step_records(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> StepR
 class Segment:
     """Steps [start, stop) of the records with constant Ks3 (N/m) and Cs3 (N·s/m).
 
-    A ``transition`` is a ramp between two settled values: Ks3 and Cs3 are those of its first
-    step, and it changes throughout.
+    A ``transition`` is not analysed: a ramp between two settled values (Ks3 and Cs3 are
+    then those of its first step) or the settling time at the start of a stream segment.
     """
 
     start: int
@@ -86,25 +87,36 @@ class Segment:
     transition: bool = False
 
 
-def segments(records: StepRecords, *, transition_steps: int = 0) -> list[Segment]:
-    """Split the records where Ks3 or Cs3 changes or the step index does not increase.
+def segments(records: StepRecords, *, transition_steps: int = 0,
+             settle_steps: int = 0) -> list[Segment]:
+    """Split the records where Ks3 or Cs3 changes, the stream segment changes or the step
+    index does not increase (a restarted simulator).
 
-    Consecutive pieces of at most ``transition_steps`` steps between two value changes (the
-    stages of a ramped change) become one transition segment.
+    The first ``settle_steps`` of every stream segment (the vehicle starts there at rest, the
+    rear axle reaches the rail later) are a transition; so are consecutive pieces of at most
+    ``transition_steps`` steps between two value changes (the stages of a ramped change).
     """
     count = records.time_s.size
     if count == 0:
         return []
-    restart = np.diff(records.step_index) <= 0
+    restart = (np.diff(records.step_index) <= 0) | (np.diff(records.segment) != 0)
     change = ((np.diff(records.stiffness_n_per_m) != 0)
               | (np.diff(records.damping_n_s_per_m) != 0) | restart)
-    bounds = np.concatenate([[0], np.flatnonzero(change) + 1, [count]])
-    restarts = set((np.flatnonzero(restart) + 1).tolist())
+    starts = np.concatenate([[0], np.flatnonzero(restart) + 1])
+    settled = np.minimum(np.append(starts[1:], count), starts + settle_steps)
+    bounds = np.unique(np.concatenate([[0, count], np.flatnonzero(change) + 1, settled]))
+    settling = {int(a) for a, b in zip(starts, settled) if b > a}
+    restarts = set(starts.tolist())
     found: list[Segment] = []
     for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+        if any(start <= a < stop for start, stop in zip(starts, settled)):
+            found.append(Segment(a, b, float(records.stiffness_n_per_m[a]),
+                                 float(records.damping_n_s_per_m[a]), transition=True))
+            continue
         short = 0 < b - a <= transition_steps and 0 < a and b < count
         previous = found[-1] if found else None
-        if short and previous is not None and previous.transition and a not in restarts:
+        if (short and previous is not None and previous.transition and a not in restarts
+                and previous.start not in settling):
             found[-1] = Segment(previous.start, b, previous.stiffness_n_per_m,
                                 previous.damping_n_s_per_m, transition=True)
             continue

@@ -25,7 +25,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from railvib_ros.analysis.bag import output_step_s, read_step_records, segments, STEP_TOPIC
+from railvib_ros.analysis.bag import (
+    output_step_s, read_step_records, Segment, segments, STEP_TOPIC)
 from railvib_ros.analysis.comfort import COMFORT_COLUMNS, comfort_row
 from railvib_ros.analysis.metrics import (
     acceleration_metrics, DEFAULT_WINDOW_S, force_metrics, WHEEL_METRICS)
@@ -41,14 +42,13 @@ SEGMENT_KEYS = ('segment', 'start_s', 'end_s', 'steps', 'ks3_n_per_m', 'cs3_n_s_
 CSV_COLUMNS = SEGMENT_KEYS + WHEEL_METRICS + COMFORT_COLUMNS
 
 
-def segment_rows(records: StepRecords, *, static_load_n: float,
-                 window_s: float = DEFAULT_WINDOW_S,
-                 transition_steps: int = 0) -> list[dict[str, Any]]:
-    """Metrics rows (CSV_COLUMNS) of every settled segment
-    (:func:`railvib_ros.analysis.bag.segments`); ramps between two values are left out."""
+def segment_rows(records: StepRecords, found: list[Segment], *, static_load_n: float,
+                 window_s: float = DEFAULT_WINDOW_S) -> list[dict[str, Any]]:
+    """Metrics rows (CSV_COLUMNS) of every segment in ``found``
+    (:func:`railvib_ros.analysis.bag.segments`) but its transitions."""
     step_s = output_step_s(records)
     rows: list[dict[str, Any]] = []
-    for number, segment in enumerate(segments(records, transition_steps=transition_steps)):
+    for number, segment in enumerate(found):
         part = slice(segment.start, segment.stop)
         if segment.stop - segment.start < 2 or segment.transition:
             continue
@@ -83,12 +83,15 @@ def _analyze(arguments: argparse.Namespace) -> int:
     records = read_step_records(arguments.bag, topic=arguments.topic)
     params = load_vehicle_config(arguments.config).preset(arguments.preset)
     static_load = assemble(params).contact.static_load_n
-    window_s = arguments.window_s or load_study().fluctuation_window_s
-    # a ramped live change goes in stages of elastic_layer_ramp_stage_s: a transition
+    study = load_study()
+    window_s = arguments.window_s or study.fluctuation_window_s
+    step_s = output_step_s(records)
+    # a ramped live change goes in stages of elastic_layer_ramp_stage_s, and every stream
+    # segment starts at rest with its rear axle analysis_start_s behind: transitions
     stage_s = load_vehicle_config(arguments.config).simulation.elastic_layer_ramp_stage_s
-    transition_steps = int(round(2 * stage_s / output_step_s(records)))
-    rows = segment_rows(records, static_load_n=static_load, window_s=window_s,
-                        transition_steps=transition_steps)
+    found = segments(records, transition_steps=int(round(2 * stage_s / step_s)),
+                     settle_steps=int(round(study.analysis_start_s / step_s)))
+    rows = segment_rows(records, found, static_load_n=static_load, window_s=window_s)
     out = Path(arguments.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / 'analysis_metrics.csv'
@@ -98,7 +101,6 @@ def _analyze(arguments: argparse.Namespace) -> int:
         for row in rows:
             writer.writerow({key: _format(value) for key, value in row.items()})
     written = [csv_path]
-    found = segments(records, transition_steps=transition_steps)
     if not arguments.no_figures:
         from railvib_ros.analysis.figures import bag_time_history_figure
 
@@ -107,11 +109,13 @@ def _analyze(arguments: argparse.Namespace) -> int:
             records.time_s, records.hub_acceleration_m_per_s2, records.contact_force_n,
             changes, records.stiffness_n_per_m, out / 'analysis_time_history.png',
             wheel_names=WHEEL_NAMES, title=f'{arguments.bag}: {arguments.topic}'))
-    ramps = [s for s in found if s.transition]
+    skipped = '; '.join(f'{records.time_s[s.start]:.3f}-{records.time_s[s.stop - 1]:.3f} s'
+                        for s in found if s.transition)
     print(f'{records.time_s.size} step records, {len(found)} segment(s), '
-          f'{int(records.starved.sum())} starved step(s)'
-          + ''.join(f'; ramp {records.time_s[s.start]:.3f}-{records.time_s[s.stop - 1]:.3f} s '
-                    '(not analysed)' for s in ramps))
+          f'{int(records.starved.sum())} starved step(s), '
+          f'{int(records.segment.max()) + 1} stream segment(s), '
+          f'{int(records.bridged.sum())} bridged step(s)'
+          + (f'; not analysed (settling, ramps): {skipped}' if skipped else ''))
     print(f'{"seg":>3s} {"Ks3 N/m":>10s} {"from s":>8s} {"to s":>8s}  {"wheel":14s} '
           f'{"range":>9s} {"rms":>9s} {"fluct":>7s} {"dP/P0":>7s}')
     for row in rows:

@@ -67,6 +67,7 @@ class StepResult:
         contact_force_n: total wheel-rail contact forces (static P0 included, ≥ 0).
         contact_lost: True where the wheel is off the rail at the end of the step.
         floor_acceleration_m_per_s2: car floor vertical accelerations (FLOOR_POINT_NAMES).
+        step_index: steps taken up to and including this one.
     """
 
     time_s: float
@@ -74,6 +75,7 @@ class StepResult:
     contact_force_n: np.ndarray
     contact_lost: np.ndarray
     floor_acceleration_m_per_s2: np.ndarray
+    step_index: int = 0
 
 
 @dataclass(frozen=True)
@@ -483,7 +485,7 @@ class VehicleSimulator:
         self._step_index += 1
         if self._stages:
             self._finish_stage()
-        return StepResult(time_s=self.time_s,
+        return StepResult(time_s=self.time_s, step_index=self._step_index,
                           hub_acceleration_m_per_s2=self._state[_HUB_ACCEL],
                           contact_force_n=force, contact_lost=lost,
                           floor_acceleration_m_per_s2=floor)

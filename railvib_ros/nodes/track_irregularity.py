@@ -11,6 +11,7 @@ import array
 import dataclasses
 import threading
 import time
+import uuid
 import warnings
 
 from rclpy.node import Node
@@ -98,6 +99,7 @@ class TrackIrregularityNode(Node):
             self.get_logger().warning(str(warning.message))
         self._stream = synthesizer.stream(start_m=values['start_position_m'])
         self._rate_hz = preset.sample_rate_hz
+        self._stream_id = uuid.uuid4().hex[:12]
         self._chunk = values['chunk_samples']
         self._rate_scale = values['rate_scale']
         self._lead_samples = int(values['lead_s'] * self._rate_hz)
@@ -120,10 +122,11 @@ class TrackIrregularityNode(Node):
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
 
-    @staticmethod
-    def _layout(count: int) -> list[MultiArrayDimension]:
+    def _layout(self, count: int) -> list[MultiArrayDimension]:
+        # a new identity per run, so a consumer tells a restart from a stray chunk
         return [MultiArrayDimension(label=label, size=size, stride=stride)
-                for label, size, stride in chunk_layout(count)]
+                for label, size, stride in chunk_layout(count, stream_id=self._stream_id,
+                                                        rate_hz=self._rate_hz)]
 
     def _loop(self) -> None:
         run_until_shutdown(self, self._stream_chunks)

@@ -31,9 +31,9 @@ from railvib_ros import graph
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.model.wheel_inputs import trailing_distances_m, WheelInputBuffer
+from railvib_ros.model.follower import FollowedStep, TrackFollower
+from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.nodes.common import (
     CLOCK_QOS, log_at_exit, run_node, run_until_shutdown, STREAM_QOS, throttled_warning)
 from railvib_ros.nodes.parameters import (
@@ -72,6 +72,8 @@ SPECS = (
                   choices=('', 'newmark', 'exact')),
     ParameterSpec('publish_per_wheel', bool, 'publish the 16 typed per-wheel topics'),
     ParameterSpec('publish_clock', bool, 'publish simulation time on /clock'),
+    ParameterSpec('max_bridge_s', float, 'longest gap in the stream (s of samples) bridged '
+                  'on a straight line; a longer one begins a new segment', low=0.0, high=1.0),
     ParameterSpec('max_queue_s', float, 'input kept waiting at most this long (s); older '
                   'samples are dropped and counted', low=0.01, high=600.0),
     ParameterSpec('max_catch_up_s', float, 'realtime: a loop later than this (s) skips the '
@@ -132,15 +134,15 @@ class VehicleSimulatorNode(Node):
         self._samples_per_step = per_step
         self._step_s = settings.output_step_s
         self._max_catch_up_s = values['max_catch_up_s']
-        self._buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params),
-                                        rail=kernel(settings.rail_reconstruction))
-        self._monitor = StreamMonitor()
+        self._follower = TrackFollower(self._simulator, trailing_distances_m(params))
+        # the stream must come at the rate the model integrates its samples at
+        rate_hz = per_step / settings.output_step_s
+        self._monitor = StreamMonitor(rate_hz=rate_hz, max_bridge_samples=int(round(
+            values['max_bridge_s'] * rate_hz)))
         self._queue: collections.deque = collections.deque(
             maxlen=None if self._lockstep else int(values['max_queue_s'] / self._step_s
                                                    * per_step))
         self._condition = threading.Condition()
-        self._first_push = True
-        self._starved_pushes: collections.deque = collections.deque()
         self._stop = threading.Event()
         self._counters = LoopCounters()
         self._make_publishers(values)
@@ -210,7 +212,9 @@ class VehicleSimulatorNode(Node):
             if self._queue.maxlen is not None:
                 overflow = len(self._queue) + len(checked.samples) - self._queue.maxlen
                 self._counters.dropped_samples += max(overflow, 0)
-            self._queue.extend(checked.samples.tolist())  # plain lists unpack fastest
+            rows = np.hstack([checked.samples, np.zeros((len(checked.samples), 1))])
+            rows[0, 4] = float(checked.new_segment)
+            self._queue.extend(rows.tolist())  # plain lists unpack fastest
             self._condition.notify()
 
     def _on_set_parameters(self, parameters) -> object:
@@ -307,35 +311,33 @@ class VehicleSimulatorNode(Node):
         while not self._plans.empty():
             self._simulator.apply(self._plans.get())
             self._counters.stiffness_changes += 1
-        for position, left, right in samples:
-            self._buffer.push(position, left, right)
-        if self._samples_per_step == 1:
-            heights = self._buffer.heights_at(samples[0][0])
-        else:
-            heights = np.array([self._buffer.heights_at(s[0]) for s in samples])
-        if self._first_push:
-            # the stream may begin anywhere: start at rest on the first rail heights
-            self._first_push = False
-            self._simulator.start_on_rail(heights if heights.ndim == 1 else heights[0])
-        # the step completed by this push is the one lookahead_steps pushes back
-        self._starved_pushes.append(waited)
-        result = self._simulator.push(heights)
-        if result is None:
-            return
-        self._counters.steps += 1
-        self._publish(result, starved=self._starved_pushes.popleft())
+        # a sample row: position, left, right, bridged flag, begins-a-segment flag (stream.py)
+        starts = [index for index, row in enumerate(samples) if row[4]]
+        if starts and starts[0] > 0:
+            # a segment begins inside one output step's samples: the rows before it are the
+            # old segment's last, too few for a step
+            self._counters.dropped_samples += starts[0]
+            samples = samples[starts[0]:]
+            if len(samples) < self._samples_per_step:
+                self._counters.dropped_samples += len(samples)
+                return
+        for step in self._follower.push(samples, new_segment=bool(starts), starved=waited):
+            self._counters.steps += 1
+            self._publish(step)
 
-    def _publish(self, result, *, starved: bool) -> None:
+    def _publish(self, step: FollowedStep) -> None:
+        result = step.result
         simulator = self._simulator
         params = simulator.params
-        encode_record(result, step_index=simulator.step_index,
+        encode_record(result, step_index=step.step_index,
                       stiffness_n_per_m=params.elastic_layer_stiffness_n_per_m,
                       damping_n_s_per_m=params.elastic_layer_damping_n_s_per_m,
-                      starved=starved, out=self._record)
+                      starved=step.starved, out=self._record, segment=step.segment,
+                      bridged=step.bridged)
         # the record array is the message's data buffer (filled in place above)
         self._step_publisher.publish(self._step_message)
         # every stamped message holds this one Time object: set it once per step
-        self._stamp.sec, self._stamp.nanosec = divmod(simulator.step_index * self._step_ns,
+        self._stamp.sec, self._stamp.nanosec = divmod(step.step_index * self._step_ns,
                                                       1_000_000_000)
         if self._wheel_publishers:
             accel = result.hub_acceleration_m_per_s2.tolist()
@@ -367,6 +369,8 @@ class VehicleSimulatorNode(Node):
             'lateness_max_s': counters.max_lateness_s,
             'chunks': dict(self._monitor.counters.chunks),
             'missing_samples': self._monitor.counters.missing_samples,
+            'bridged_samples': self._monitor.counters.bridged_samples,
+            'segments': self._follower.segment + 1,
             'queued_samples': len(self._queue),
         }
 

@@ -54,3 +54,15 @@ def test_a_ramp_is_one_transition_segment() -> None:
         (0, 100, False), (100, 115, True), (115, 215, False)]
     assert [(s.start, s.stop) for s in segments(decode_records(rows))] == [
         (0, 100), (100, 105), (105, 110), (110, 115), (115, 215)]
+
+
+def test_stream_segments_split_and_settle() -> None:
+    # two stream segments of 300 steps: each begins with 100 settling steps, not analysed
+    rows = np.zeros((600, FIELD_COUNT))
+    rows[:, STEP_FIELDS.index('step_index')] = np.arange(1, 601)
+    rows[:, STEP_FIELDS.index('sim_time_s')] = 1e-3 * np.arange(1, 601)
+    rows[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')] = 1e8
+    rows[300:, STEP_FIELDS.index('segment')] = 1
+    found = segments(decode_records(rows), settle_steps=100)
+    assert [(s.start, s.stop, s.transition) for s in found] == [
+        (0, 100, True), (100, 300, False), (300, 400, True), (400, 600, False)]

@@ -16,7 +16,8 @@ from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 
 TOPIC = '/railvib/vehicle/step'
-CHANGE_STEP, STEPS = 500, 900
+# the first analysis_start_s (study.yaml, 1 s) of a stream segment is its settling time
+SETTLE_STEP, CHANGE_STEP, STEPS = 1000, 1500, 1900
 
 
 def _offline_run():
@@ -70,17 +71,20 @@ def test_analyze_matches_offline_metrics(tmp_path, capsys) -> None:
     bag = _write_mcap(tmp_path / 'bag', rows)
     out = tmp_path / 'out'
     assert main([str(bag), '--output-dir', str(out), '--preset', 'physical']) == 0
-    assert '2 segment(s)' in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert '3 segment(s)' in out_text and 'not analysed (settling, ramps): 0.001-1.000 s' \
+        in out_text
     assert (out / 'analysis_time_history.png').stat().st_size > 10_000
     with (out / 'analysis_metrics.csv').open() as stream:
         table = list(csv.DictReader(stream))
     assert len(table) == 2 * len(WHEEL_NAMES)
-    for number, part in enumerate((slice(0, CHANGE_STEP), slice(CHANGE_STEP, STEPS))):
+    for number, part in enumerate((slice(SETTLE_STEP, CHANGE_STEP), slice(CHANGE_STEP, STEPS)),
+                                  start=1):
         expected = wheel_metrics(accel[part], force[part], static_load_n=p0, step_s=1e-3,
                                  contact_lost=lost[part])
         comfort = comfort_metrics(floor[part], step_s=1e-3)
         got = [row for row in table if int(row['segment']) == number]
-        assert float(got[0]['ks3_n_per_m']) == (2e6, 3e6)[number]
+        assert float(got[0]['ks3_n_per_m']) == (2e6, 3e6)[number - 1]
         assert int(got[0]['steps']) == part.stop - part.start
         for index, row in enumerate(got):
             assert row['wheel'] == WHEEL_NAMES[index]

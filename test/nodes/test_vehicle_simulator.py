@@ -157,18 +157,62 @@ def test_bad_stream_messages_are_dropped_and_counted(graph_runner, probe):
     for message in sequence:
         publisher.publish(message)
         time.sleep(0.02)
-    steps = 50 - LOOKAHEAD  # 50 samples accepted; the last are the look-ahead
+    # segment 0: samples 0-49, 20-39 bridged (the 20-sample gap), all 50 stepped when the
+    # restart (index 0, no stream id) ends it; segment 1: 20 samples, the last 7 look-ahead
+    steps = 50 + 20 - LOOKAHEAD
     probe.wait_until(lambda: len(probe.steps) >= steps, timeout_s=20.0)
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= steps,
                      timeout_s=10.0)
     status = probe.statuses[-1]
-    assert status['chunks'] == {'accepted': 3, 'gap': 1, 'restart': 1, 'stale': 2,
+    assert status['chunks'] == {'accepted': 3, 'gap': 1, 'restart': 1, 'resync': 0,
+                                'implausible': 0, 'stale': 2, 'rate_mismatch': 0,
                                 'malformed': 2, 'non_finite': 2}
-    assert status['missing_samples'] == 20
-    records = probe.records()
-    assert len(records) == steps and np.all(np.isfinite(records))
-    np.testing.assert_array_equal(records[:, 1], np.arange(1, steps + 1))
+    assert status['missing_samples'] == status['bridged_samples'] == 20
+    assert status['segments'] == 2
+    records = decode_records(probe.records())
+    assert len(records.step_index) == steps
+    assert np.all(np.isfinite(probe.records()))
+    np.testing.assert_array_equal(records.step_index, np.arange(1, steps + 1))
+    np.testing.assert_array_equal(records.segment, [0] * 50 + [1] * (20 - LOOKAHEAD))
+    # step k ends at sample k - 1: the bridged samples, then segment 0's continued end
+    bridged = set(range(21, 41)) | set(range(51 - LOOKAHEAD, 51))
+    assert set((np.flatnonzero(records.bridged) + 1).tolist()) == bridged
     assert graph_runner.stop() == {SIM: 0}
+    _no_tracebacks(graph_runner)
+
+
+def test_generator_killed_and_restarted_begins_a_new_segment(graph_runner, probe, offline):
+    # kill -9 of the generator half-way, then a new one: the new stream (another identity,
+    # from its own start) is a new segment on which the vehicle starts again at rest; no
+    # rail step reaches the model, so no hub acceleration exceeds the unfaulted run's
+    graph_runner.start(SIM, parameters={'pacing': 'lockstep'})
+    probe.wait_connected()
+    track = graph_runner.start(TRACK, parameters={'duration_s': 3.0, 'rate_scale': 1.0})
+    probe.wait_until(lambda: len(probe.steps) >= 1500, timeout_s=30.0)
+    track.process.kill()
+    assert track.process.wait(timeout=10) == -signal.SIGKILL
+    code, _ = graph_runner.restart(TRACK, parameters={'duration_s': 1.0, 'rate_scale': 2.0})
+    assert code == -signal.SIGKILL
+    # the new stream's 1 000 samples, all but the look-ahead stepped
+    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['segments'] == 2
+                     and probe.statuses[-1]['queued_samples'] == 0
+                     and probe.statuses[-1]['steps'] >= 1500 + 1000 - LOOKAHEAD,
+                     timeout_s=30.0)
+    probe.wait(1.0)
+    records = decode_records(probe.records())
+    first = int(np.flatnonzero(records.segment == 1)[0])
+    np.testing.assert_array_equal(records.step_index, np.arange(1, len(records.step_index) + 1))
+    assert set(records.segment.tolist()) == {0, 1}
+    assert probe.statuses[-1]['chunks']['restart'] == 1
+    unfaulted = offline(sample_count=3000)
+    bound = 1.1 * np.abs(unfaulted.hub_acceleration_m_per_s2).max()
+    assert np.abs(records.hub_acceleration_m_per_s2).max() <= bound
+    # the first segment is the unfaulted run up to its continued end
+    np.testing.assert_allclose(records.hub_acceleration_m_per_s2[:first - LOOKAHEAD],
+                               unfaulted.hub_acceleration_m_per_s2[:first - LOOKAHEAD],
+                               rtol=0, atol=1e-9)
+    assert records.bridged[first - LOOKAHEAD:first].all()
+    assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     _no_tracebacks(graph_runner)
 
 

@@ -1,0 +1,102 @@
+"""The vehicle on a stream of front-axle samples, segment by segment (no ROS).
+
+:class:`TrackFollower` maps the samples to the wheels (:class:`WheelInputBuffer`) and steps the
+simulator on them. A stream is a sequence of *segments* (:mod:`railvib_ros.stream` says when a
+new one begins: a restarted generator, a stream that moved): on each the vehicle starts at
+rest in static equilibrium on the segment's first rail heights, level behind them, so a
+restart never reaches the model as a rail step. Ending a segment first takes its last steps
+on the rail continued past its last sample (flagged ``bridged``); the step index goes on.
+"""
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from railvib_ros.model.simulator import StepResult, VehicleSimulator
+from railvib_ros.model.wheel_inputs import WheelInputBuffer
+from railvib_ros.model.reconstruction import kernel
+
+__all__ = ['FollowedStep', 'TrackFollower']
+
+
+@dataclass(frozen=True)
+class FollowedStep:
+    """One step's outputs and what the step record says about it."""
+
+    result: StepResult
+    step_index: int
+    segment: int
+    bridged: bool     # the rail of this step was partly synthesised
+    starved: bool     # the first step after the stepping loop waited for input
+
+
+class TrackFollower:
+    """Steps ``simulator`` on front-axle samples (position, left, right, bridged flag).
+
+    Args:
+        simulator: a new simulator (no push yet).
+        trailing_m: distances of the axles behind the front axle (m).
+    """
+
+    def __init__(self, simulator: VehicleSimulator, trailing_m: np.ndarray) -> None:
+        self._simulator = simulator
+        self._trailing_m = np.asarray(trailing_m, dtype=float)
+        self._rail = kernel(simulator.settings.rail_reconstruction)
+        self._buffer: WheelInputBuffer | None = None
+        self._segment = -1
+        self._starting = False
+        self._flags: collections.deque = collections.deque()   # (bridged, starved) per push
+
+    @property
+    def simulator(self) -> VehicleSimulator:
+        """The simulator being stepped."""
+        return self._simulator
+
+    @property
+    def segment(self) -> int:
+        """The current segment (−1 before the first sample)."""
+        return self._segment
+
+    def push(self, samples: Sequence[Sequence[float]], *, new_segment: bool = False,
+             starved: bool = False) -> list[FollowedStep]:
+        """Add one output step's samples; return the steps this completes.
+
+        Args:
+            samples: ``input_samples_per_step`` rows (position m, left m, right m, bridged,
+                anything after that is not read).
+            new_segment: these samples begin a new segment (the first ones always do).
+            starved: the stepping loop waited for these samples.
+        """
+        steps: list[FollowedStep] = []
+        if new_segment or self._buffer is None:
+            if self._buffer is not None:
+                steps += self.finish_segment()
+            self._segment += 1
+            self._buffer = WheelInputBuffer(trailing_m=self._trailing_m, rail=self._rail)
+            self._starting = True
+        buffer = self._buffer
+        for row in samples:
+            buffer.push(row[0], row[1], row[2])
+        heights = np.array([buffer.heights_at(row[0]) for row in samples])
+        if self._starting:
+            self._starting = False
+            self._simulator.restart_on_rail(heights[0])
+        self._flags.append((any(row[3] for row in samples), starved))
+        result = self._simulator.push(heights)
+        if result is not None:
+            steps.append(self._followed(result, *self._flags.popleft()))
+        return steps
+
+    def finish_segment(self) -> list[FollowedStep]:
+        """Take the current segment's remaining steps on its rail continued past the end."""
+        steps = [self._followed(result, True, self._flags.popleft()[1])
+                 for result in self._simulator.flush()]
+        self._flags.clear()
+        return steps
+
+    def _followed(self, result: StepResult, bridged: bool, starved: bool) -> FollowedStep:
+        return FollowedStep(result=result, step_index=result.step_index,
+                            segment=self._segment, bridged=bool(bridged), starved=starved)
