@@ -56,8 +56,9 @@ def segment_rows(records: StepRecords, found: list[Segment], *, static_load_n: f
         try:
             values = acceleration_metrics(accel, step_s=step_s, window_s=window_s)
         except ParameterRangeError:  # shorter than two windows: no fluctuation coefficient
-            values = acceleration_metrics(accel, step_s=step_s, window_s=accel.shape[0] * step_s
-                                          / 2.0)
+            # two windows of whole steps (a half-step window rounds to too few of them)
+            values = acceleration_metrics(accel, step_s=step_s,
+                                          window_s=(accel.shape[0] // 2) * step_s)
             values['fluctuation_coefficient'] = np.full(accel.shape[1], np.nan)
         values.update(force_metrics(records.contact_force_n[part], static_load_n=static_load_n,
                                     step_s=step_s, contact_lost=records.contact_lost[part]))

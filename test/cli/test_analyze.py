@@ -7,13 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from railvib_ros.analysis.bag import segments
 from railvib_ros.analysis.comfort import comfort_metrics
 from railvib_ros.analysis.metrics import wheel_metrics
-from railvib_ros.cli.analyze import main
+from railvib_ros.cli.analyze import main, segment_rows
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
+from railvib_ros.step_record import decode_records, encode_record, FIELD_COUNT, FIELDS_LABEL
 
 TOPIC = '/railvib/vehicle/step'
 # the first analysis_start_s (study.yaml, 1 s) of a stream segment is its settling time
@@ -106,3 +107,17 @@ def test_analyze_errors_are_one_line(tmp_path, capsys) -> None:
     assert main([str(bag), '--topic', '/nothing', '--output-dir', str(tmp_path / 'o')]) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'no topic /nothing' in err
+
+
+@pytest.mark.parametrize('length', [2, 3, 7, 15, 199])
+def test_short_segments_get_metrics_without_a_fluctuation_coefficient(length) -> None:
+    # a Ks3 segment shorter than two fluctuation windows, of any length (odd ones included)
+    rows = _offline_run()[0][:300].copy()
+    rows[100:100 + length, 2] = 5e6
+    records = decode_records(rows)
+    found = segments(records)
+    table = segment_rows(records, found, static_load_n=77420.0)
+    short = [row for row in table if row['ks3_n_per_m'] == 5e6]
+    assert len(short) == len(WHEEL_NAMES) and all(row['steps'] == length for row in short)
+    assert all(np.isnan(row['fluctuation_coefficient']) for row in short)
+    assert all(np.isfinite(row['accel_rms_m_per_s2']) for row in short)
