@@ -143,3 +143,19 @@ def check_parameter_changes(specs: Mapping[str, ParameterSpec],
         if problem:
             return SetParametersResult(successful=False, reason=problem)
     return SetParametersResult(successful=True)
+
+
+def refuse_unknown_parameters(node: Node) -> None:
+    """A parameter given on the command line or in a params file that the node does not
+    declare is a mistake (a typo would otherwise be ignored without a word).
+
+    Raises:
+        ConfigError: naming the unknown parameters and the known ones.
+    """
+    # rclpy keeps the overrides of its arguments here and offers no public accessor
+    given = getattr(node, '_parameter_overrides', {})
+    unknown = sorted(name for name in given
+                     if not node.has_parameter(name) and not name.startswith('qos_overrides.'))
+    if unknown:
+        raise ConfigError(f'{node.get_name()}: unknown parameter(s) {", ".join(unknown)} '
+                          '(see the node\'s parameters in config/nodes.yaml)')

@@ -28,7 +28,8 @@ from rosbags.typesys import Stores, get_typestore
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
 from railvib_ros.nodes.common import STREAM_QOS, ExecutorKind, log_at_exit, run_node
-from railvib_ros.nodes.parameters import declare_parameters, node_defaults, ParameterSpec
+from railvib_ros.nodes.parameters import (
+    declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 EXECUTORS = {kind.value: kind for kind in ExecutorKind}
@@ -74,6 +75,7 @@ class BagRecorder(Node):
         """Declare parameters, open the bag and subscribe."""
         super().__init__(graph.RECORDER_NODE)
         values = declare_parameters(self, SPECS, node_defaults(graph.RECORDER_NODE))
+        refuse_unknown_parameters(self)
         bag_path, topics, typed = (values['bag_path'], values['topics'],
                                    values['record_typed_topics'])
         storage, depth, executor = values['storage'], values['qos_depth'], values['executor']

@@ -20,7 +20,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
 from railvib_ros.nodes.common import run_node, run_until_shutdown, STREAM_QOS
-from railvib_ros.nodes.parameters import declare_parameters, node_defaults, ParameterSpec
+from railvib_ros.nodes.parameters import (
+    declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 from railvib_ros.stream import chunk_layout, encode_chunk
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer, ScalingMode
@@ -81,6 +82,7 @@ class TrackIrregularityNode(Node):
             'sample_rate_hz': preset.sample_rate_hz, 'band_wavelength_m': '',
             'scaling': preset.scaling.value,
             'scaling_target_m': preset.scaling_target_m or 0.0})
+        refuse_unknown_parameters(self)
         band = _band_override(overrides['band_wavelength_m'])
         preset = dataclasses.replace(
             preset, seed=overrides['seed'], speed_m_per_s=overrides['speed_m_per_s'],

@@ -37,7 +37,8 @@ from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.nodes.common import (
     CLOCK_QOS, log_at_exit, run_node, run_until_shutdown, STREAM_QOS, throttled_warning)
 from railvib_ros.nodes.parameters import (
-    check_parameter_changes, declare_parameters, node_defaults, ParameterSpec)
+    check_parameter_changes, declare_parameters, node_defaults, ParameterSpec,
+    refuse_unknown_parameters)
 from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 from railvib_ros.stream import StreamMonitor, Verdict
 
@@ -117,6 +118,7 @@ class VehicleSimulatorNode(Node):
         live = declare_parameters(self, LIVE_SPECS, {
             STIFFNESS: params.elastic_layer_stiffness_n_per_m,
             DAMPING: params.elastic_layer_damping_n_s_per_m})
+        refuse_unknown_parameters(self)
         params = params.with_elastic_layer(stiffness_n_per_m=live[STIFFNESS],
                                            damping_n_s_per_m=live[DAMPING])
         per_step = values['input_samples_per_step']

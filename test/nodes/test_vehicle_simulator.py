@@ -302,6 +302,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     ({'rail_reconstruction': 'cubic'}, 'rail_reconstruction must be one of'),
     ({'scheme': 'fast'}, "unknown scheme 'fast'"),
     ({'contact_model': 'hertz', 'integrator': 'newmark'}, 'use integrator exact'),
+    ({'stiffness_ramp': 0.5}, 'unknown parameter(s) stiffness_ramp'),
 ])
 def test_bad_configuration_stops_start_up_with_one_line(graph_runner, override, message):
     node = graph_runner.start(SIM, parameters=override)
