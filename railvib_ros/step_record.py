@@ -2,7 +2,7 @@
 
 The simulator publishes it as std_msgs/Float64MultiArray on the step topic (one message per
 1 ms step, layout label :data:`FIELDS_LABEL`), the recorder stores it, and the bag analysis
-decodes it with :func:`decode_records`. Layout (:data:`STEP_FIELDS`, 34 values):
+decodes it with :func:`decode_records`. Layout (:data:`STEP_FIELDS`, 35 values):
 
 ====  =======================================================================
 0     sim_time_s: model time at the end of the step (s)
@@ -19,6 +19,8 @@ decodes it with :func:`decode_records`. Layout (:data:`STEP_FIELDS`, 34 values):
       moved, and the model started again at rest there (:mod:`railvib_ros.stream`)
 33    bridged: 1 where the step's rail was partly synthesised (a short gap in the stream
       bridged, or the end of a segment continued past its last sample), else 0
+34    run_id: a random integer drawn when the simulator started, the same on all its
+      records: a restarted simulator, or a second one in the domain, is another run
 ====  =======================================================================
 """
 from __future__ import annotations
@@ -37,7 +39,7 @@ STEP_FIELDS: tuple[str, ...] = (
     + tuple(f'contact_force_{wheel}_n' for wheel in WHEEL_NAMES)
     + tuple(f'contact_lost_{wheel}' for wheel in WHEEL_NAMES)
     + tuple(f'{point}_m_per_s2' for point in FLOOR_POINT_NAMES)
-    + ('starved', 'segment', 'bridged'))
+    + ('starved', 'segment', 'bridged', 'run_id'))
 FIELD_COUNT = len(STEP_FIELDS)
 FIELDS_LABEL = 'step:' + ','.join(STEP_FIELDS)
 _WHEELS = len(WHEEL_NAMES)
@@ -48,11 +50,12 @@ _FLOOR = slice(_LOST.stop, _LOST.stop + len(FLOOR_POINT_NAMES))
 _STARVED = STEP_FIELDS.index('starved')
 _SEGMENT = STEP_FIELDS.index('segment')
 _BRIDGED = STEP_FIELDS.index('bridged')
+_RUN_ID = STEP_FIELDS.index('run_id')
 
 
 def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: float,
                   damping_n_s_per_m: float, starved: bool, out: np.ndarray, segment: int = 0,
-                  bridged: bool = False) -> np.ndarray:
+                  bridged: bool = False, run_id: int = 0) -> np.ndarray:
     """Fill ``out`` (FIELD_COUNT floats) with one step's record and return it."""
     out[0] = result.time_s
     out[1] = step_index
@@ -65,6 +68,7 @@ def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: flo
     out[_STARVED] = float(starved)
     out[_SEGMENT] = segment
     out[_BRIDGED] = float(bridged)
+    out[_RUN_ID] = run_id
     return out
 
 
@@ -83,6 +87,7 @@ class StepRecords:
     starved: np.ndarray
     segment: np.ndarray
     bridged: np.ndarray
+    run_id: np.ndarray
 
 
 def decode_records(rows: np.ndarray) -> StepRecords:
@@ -101,4 +106,5 @@ def decode_records(rows: np.ndarray) -> StepRecords:
                        floor_acceleration_m_per_s2=rows[:, _FLOOR],
                        starved=rows[:, _STARVED] > 0.5,
                        segment=rows[:, _SEGMENT].astype(np.int64),
-                       bridged=rows[:, _BRIDGED] > 0.5)
+                       bridged=rows[:, _BRIDGED] > 0.5,
+                       run_id=rows[:, _RUN_ID].astype(np.int64))

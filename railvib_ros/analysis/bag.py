@@ -15,14 +15,19 @@ from pathlib import Path
 import numpy as np
 
 from railvib_ros.errors import InputFileError
-from railvib_ros.step_record import decode_records, FIELD_COUNT, FIELDS_LABEL, StepRecords
+from railvib_ros.step_record import (
+    decode_records, FIELD_COUNT, FIELDS_LABEL, STEP_FIELDS, StepRecords)
 
 STEP_TOPIC = '/railvib/vehicle/step'
 MESSAGE_TYPE = 'std_msgs/msg/Float64MultiArray'
 
 
 def read_step_rows(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> np.ndarray:
-    """Raw (N, FIELD_COUNT) records of ``topic`` in the bag, sorted by step index.
+    """Raw (N, FIELD_COUNT) records of ``topic`` in the bag, run by run.
+
+    The records of each simulator run (``run_id``) stay in the order they were received;
+    the runs follow one another in the order they first appear (a restarted simulator, or a
+    second one in the domain, never interleaves with the first).
 
     Raises:
         InputFileError: the bag cannot be opened, lacks the topic, has the wrong message
@@ -64,7 +69,9 @@ def read_step_rows(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> np.ndarr
     if not rows:
         raise InputFileError(f'{path}: {topic} holds no messages')
     table = np.vstack(rows)
-    return table
+    run_ids = table[:, STEP_FIELDS.index('run_id')]
+    _, first_seen, rank = np.unique(run_ids, return_index=True, return_inverse=True)
+    return table[np.argsort(np.argsort(first_seen)[rank], kind='stable')]
 
 
 def read_step_records(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> StepRecords:
@@ -99,7 +106,8 @@ def segments(records: StepRecords, *, transition_steps: int = 0,
     count = records.time_s.size
     if count == 0:
         return []
-    restart = (np.diff(records.step_index) <= 0) | (np.diff(records.segment) != 0)
+    restart = ((np.diff(records.step_index) <= 0) | (np.diff(records.segment) != 0)
+               | (np.diff(records.run_id) != 0))
     change = ((np.diff(records.stiffness_n_per_m) != 0)
               | (np.diff(records.damping_n_s_per_m) != 0) | restart)
     starts = np.concatenate([[0], np.flatnonzero(restart) + 1])

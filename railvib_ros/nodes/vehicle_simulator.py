@@ -16,6 +16,7 @@ import collections
 import dataclasses
 import json
 import queue
+import random
 import threading
 import time
 
@@ -137,6 +138,9 @@ class VehicleSimulatorNode(Node):
         self._step_s = settings.output_step_s
         self._max_catch_up_s = values['max_catch_up_s']
         self._follower = TrackFollower(self._simulator, trailing_distances_m(params))
+        # tells this run's records from a restarted or a second simulator's (exact in a double)
+        self._run_id = random.getrandbits(52)
+        self._other_simulators = 0
         # the stream must come at the rate the model integrates its samples at
         rate_hz = per_step / settings.output_step_s
         self._monitor = StreamMonitor(rate_hz=rate_hz, max_bridge_samples=int(round(
@@ -335,7 +339,7 @@ class VehicleSimulatorNode(Node):
                       stiffness_n_per_m=params.elastic_layer_stiffness_n_per_m,
                       damping_n_s_per_m=params.elastic_layer_damping_n_s_per_m,
                       starved=step.starved, out=self._record, segment=step.segment,
-                      bridged=step.bridged)
+                      bridged=step.bridged, run_id=self._run_id)
         # the record array is the message's data buffer (filled in place above)
         self._step_publisher.publish(self._step_message)
         # every stamped message holds this one Time object: set it once per step
@@ -373,11 +377,21 @@ class VehicleSimulatorNode(Node):
             'missing_samples': self._monitor.counters.missing_samples,
             'bridged_samples': self._monitor.counters.bridged_samples,
             'segments': self._follower.segment + 1,
+            'other_simulators': self._other_simulators,
             'queued_samples': len(self._queue),
         }
 
     def _publish_status(self) -> None:
-        self._status_publisher.publish(String(data=json.dumps(self.status())))
+        # another publisher of step records in this domain: a second simulator (counted
+        # here, on the executor thread, while the node's context is valid)
+        self._other_simulators = max(
+            self.count_publishers(self._step_publisher.topic_name) - 1, 0)
+        status = self.status()
+        if status['other_simulators']:
+            throttled_warning(self, f'{status["other_simulators"]} other publisher(s) of '
+                              f'{self._step_publisher.topic_name} in this domain: their records '
+                              'mix with ours (run_id tells them apart)')
+        self._status_publisher.publish(String(data=json.dumps(status)))
 
 
 def main() -> int:

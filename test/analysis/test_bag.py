@@ -66,3 +66,16 @@ def test_stream_segments_split_and_settle() -> None:
     found = segments(decode_records(rows), settle_steps=100)
     assert [(s.start, s.stop, s.transition) for s in found] == [
         (0, 100, True), (100, 300, False), (300, 400, True), (400, 600, False)]
+
+
+def test_two_runs_in_one_bag_are_read_run_by_run(tmp_path, offline_rows, bag_writer) -> None:
+    # a second simulator in the domain (or a restarted one) publishes its own run id: the
+    # reader keeps each run whole, in the order the runs first appear, and splits them
+    first, second = offline_rows[:100].copy(), offline_rows[:60].copy()
+    first[:, STEP_FIELDS.index('run_id')] = 7
+    second[:, STEP_FIELDS.index('run_id')] = 3
+    mixed = np.vstack([first[:40], second[:30], first[40:], second[30:]])   # interleaved
+    rows = read_step_rows(bag_writer(tmp_path / 'two', mixed))
+    np.testing.assert_array_equal(rows[:, STEP_FIELDS.index('run_id')], [7] * 100 + [3] * 60)
+    found = segments(decode_records(rows))
+    assert [(s.start, s.stop) for s in found] == [(0, 100), (100, 160)]

@@ -311,6 +311,20 @@ def test_bad_configuration_stops_start_up_with_one_line(graph_runner, override, 
     assert len(lines) == 1 and message in lines[0], lines
 
 
+def test_a_second_publisher_of_step_records_is_reported(graph_runner, probe):
+    # another simulator in the domain (here: the probe publishing on the step topic) is
+    # counted in the status and warned about; the records carry run ids to tell them apart
+    graph_runner.start(SIM, parameters={'pacing': 'lockstep'})
+    probe.wait_until(lambda: probe.statuses, timeout_s=30.0)
+    assert probe.statuses[-1]['other_simulators'] == 0
+    rogue = probe.node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, 10)
+    probe.wait_until(lambda: probe.statuses[-1]['other_simulators'] == 1, timeout_s=10.0)
+    probe.node.destroy_publisher(rogue)
+    probe.wait_until(lambda: probe.statuses[-1]['other_simulators'] == 0, timeout_s=10.0)
+    assert graph_runner.stop() == {SIM: 0}
+    assert 'other publisher(s) of /railvib/vehicle/step' in graph_runner.nodes[SIM].stderr()
+
+
 @pytest.mark.parametrize('node_name', [SIM, TRACK, graph.RECORDER_NODE])
 def test_sigterm_exits_0_without_traceback(graph_runner, probe, node_name, tmp_path):
     # SIGTERM (what a process manager sends) ends a running node as cleanly as SIGINT
