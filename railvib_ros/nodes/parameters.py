@@ -124,7 +124,12 @@ def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
             parameter = node.declare_parameter(spec.name, default, spec.descriptor())
         except Exception as error:  # noqa: BLE001 - rclpy raises several types for bad values
             raise ConfigError(f'{node.get_name()}: parameter {spec.name}: {error}') from None
-        value = list(parameter.value) if spec.kind is list else parameter.value
+        if parameter.value is None:   # `[]` on the command line: rclpy cannot type it
+            if spec.kind is not list:
+                raise ConfigError(f'{node.get_name()}: parameter {spec.name}: no value')
+            value: Any = []
+        else:
+            value = list(parameter.value) if spec.kind is list else parameter.value
         problem = spec.problem(value)
         if problem:
             raise ConfigError(f'{node.get_name()}: parameter {problem}')

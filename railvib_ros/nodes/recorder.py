@@ -89,11 +89,11 @@ class BagRecorder(Node):
         classes = {topic: message_class(graph.TOPIC_TYPES[topic]) for topic in wanted}
         path = Path(bag_path or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.gmtime()))
         self.bag_path = path
-        self._writer = Writer(path, version=Writer.VERSION_LATEST,
-                              storage_plugin=STORAGES[storage])
         try:
+            self._writer = Writer(path, version=Writer.VERSION_LATEST,
+                                  storage_plugin=STORAGES[storage])
             self._writer.open()
-        except WriterError as exc:
+        except (WriterError, OSError) as exc:  # exists already, or cannot be created
             raise ConfigError(f'bag_path: {exc}') from None
         typestore = get_typestore(Stores.ROS2_KILTED)
         self.counts: dict[str, int] = dict.fromkeys(wanted, 0)

@@ -109,6 +109,9 @@ def test_parameters_are_read_only(graph_runner: GraphRunner, tmp_path: Path) -> 
 @pytest.mark.parametrize('override, message', [
     ({'topics': ['/not/a/topic']}, 'not a railvib_ros topic: /not/a/topic'),
     ({'storage': 'zip'}, "storage must be one of mcap, sqlite3, got 'zip'"),
+    ({'bag_path': '.'}, 'exists already, not overwriting'),     # the working directory
+    ({'bag_path': '/proc/railvib_bag'}, 'bag_path: [Errno 2]'),
+    ({'topics': []}, 'topics: nothing to record'),
 ])
 def test_config_error_is_one_line_and_exit_2(graph_runner: GraphRunner, tmp_path: Path,
                                              override: dict, message: str) -> None:

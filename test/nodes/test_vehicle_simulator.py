@@ -259,8 +259,8 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000 - LOOKAHEAD
                      and probe.statuses[-1]['waiting_for_input'], timeout_s=60.0)
     # a publisher that exits drops what its readers have not acknowledged yet: on a loaded
-    # host the recorder may lag by seconds, so let it drain before the graph stops
-    probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
+    # host the recorder may lag by seconds, so let it drain before the graph stops (the probe
+    # itself may miss steps under load: it is not what is measured here)
     probe.wait(3.0)
     codes = graph_runner.stop()
     assert codes == {graph.RECORDER_NODE: 0, SIM: 0, TRACK: 0}, recorder.stderr()
