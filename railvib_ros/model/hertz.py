@@ -49,6 +49,7 @@ class HertzStep:
     state: np.ndarray           # [q, q̇, q̈] (75)
     force_n: np.ndarray         # total contact forces (8, ≥ 0)
     lost: np.ndarray            # True where the wheel is off the rail
+    rail_m: np.ndarray          # the rail heights at the step end (8, m)
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,7 @@ class HertzStepper:
                                       - m.suspension_stiffness @ x[:DOF_COUNT]
                                       - m.damping @ x[DOF_COUNT:])
         return HertzStep(state=np.concatenate([x, accel]), force_n=force,
-                         lost=compression <= 0.0)
+                         lost=compression <= 0.0, rail_m=end_rail)
 
     def take_substep_count(self) -> int:
         """Sub-steps taken since the last call (both runs of every step)."""

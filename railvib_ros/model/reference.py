@@ -52,11 +52,6 @@ class MultiSineRail:
         carrier = np.exp(2j * np.pi * np.outer(times_s, self.frequencies_hz))
         return (carrier @ self.left_m).imag, (carrier @ self.right_m).imag
 
-    def wheels(self, times_s: np.ndarray) -> np.ndarray:
-        """(N, 8) rail heights under the 8 wheels at ``times_s`` (m)."""
-        carrier = np.exp(2j * np.pi * np.outer(times_s, self.frequencies_hz))
-        return (carrier @ self.wheel_amplitudes_m()).imag
-
 
 def steady_state_response(matrices: SystemMatrices, rail: MultiSineRail,
                           times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

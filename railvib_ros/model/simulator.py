@@ -11,7 +11,7 @@ from railvib_ros.model.assembly import (
     assemble, DOF_COUNT, DOF_INDEX, HUB_DOFS, SystemMatrices)
 from railvib_ros.model.hertz import HertzStepper
 from railvib_ros.model.integrator import (
-    linear_propagator, LinearPropagator, rail_weights, step_window, WHEEL_COUNT)
+    linear_propagator, step_window, WHEEL_COUNT)
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
 from railvib_ros.model.reconstruction import continuation, kernel
@@ -22,7 +22,6 @@ _STATE = slice(0, 3 * DOF_COUNT)
 _END_RAIL = slice(3 * DOF_COUNT, 3 * DOF_COUNT + WHEEL_COUNT)
 _FORCE = slice(3 * DOF_COUNT + WHEEL_COUNT, 3 * DOF_COUNT + 2 * WHEEL_COUNT)
 _FLOOR = slice(3 * DOF_COUNT + 2 * WHEEL_COUNT, None)
-_CONTINUATION_ROWS = 4  # the cubic continuation past a run's last sample uses this many
 FLOOR_POINT_NAMES = ('car_floor_front', 'car_floor_centre', 'car_floor_rear')
 
 
@@ -42,11 +41,10 @@ class CompiledModel:
 
     params: VehicleParameters
     matrices: SystemMatrices
-    linear: LinearPropagator | None
-    hertz: HertzStepper | None
     # linear contact: [T | W] with rows appended for the rail at the step end, the contact
     # force fluctuations and the floor accelerations: one product gives all the step's outputs
-    output_matrix: np.ndarray | None = None
+    output_matrix: np.ndarray | None
+    hertz: HertzStepper | None
 
 
 @dataclass(frozen=True)
@@ -123,8 +121,6 @@ class VehicleSimulator:
         # are the level rail before the first sample
         self._samples = np.zeros((self._window + 2 * input_samples_per_step, WHEEL_COUNT))
         self._sample_count = self._rail.history + 1
-        # the last samples pushed (level before the first): what flush continues
-        self._recent = np.zeros((_CONTINUATION_ROWS, WHEEL_COUNT))
         self._pushed = 0
         # [X, window]: the operand of the linear step, reused every step
         self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
@@ -134,8 +130,6 @@ class VehicleSimulator:
         self._stage_progress = 0
         self._blended_params: VehicleParameters | None = None
         self._substeps_taken = 0
-        self._end_weights = rail_weights(self._rail, input_samples_per_step,
-                                         np.array([float(input_samples_per_step)]))[0]
         self._install(self.compile(params))
 
     def compile(self, params: VehicleParameters) -> CompiledModel:
@@ -156,13 +150,13 @@ class VehicleSimulator:
             force_rows = matrices.contact.tangent_stiffness_n_per_m * (
                 end_rows - linear.step_matrix[HUB_DOFS])
             floor_rows = floor_point_map(params) @ linear.step_matrix[2 * DOF_COUNT:]
-            return CompiledModel(params=params, matrices=matrices, linear=linear, hertz=None,
+            return CompiledModel(params=params, matrices=matrices, hertz=None,
                                  output_matrix=np.vstack([linear.step_matrix, end_rows,
                                                           force_rows, floor_rows]))
-        return CompiledModel(params=params, matrices=matrices, linear=None, hertz=HertzStepper(
-            matrices=matrices, rail=self._rail,
-            interval_s=settings.output_step_s / self._per_step, intervals=self._per_step,
-            tolerance_n=settings.hertz_tolerance_n))
+        hertz = HertzStepper(matrices=matrices, rail=self._rail,
+                             interval_s=settings.output_step_s / self._per_step,
+                             intervals=self._per_step, tolerance_n=settings.hertz_tolerance_n)
+        return CompiledModel(params=params, matrices=matrices, output_matrix=None, hertz=hertz)
 
     def install(self, model: CompiledModel) -> None:
         """Switch to a compiled model from the next step on, keeping q and q̇ continuous.
@@ -181,7 +175,6 @@ class VehicleSimulator:
         self._matrices = model.matrices
         self._static_load_n = model.matrices.contact.static_load_n
         self._tangent_n_per_m = model.matrices.contact.tangent_stiffness_n_per_m
-        self._linear = model.linear
         self._hertz = model.hertz
         self._output_matrix = model.output_matrix
         self._floor_map = floor_point_map(model.params)
@@ -382,7 +375,6 @@ class VehicleSimulator:
         self._state[:DOF_COUNT] = q
         self._last_rail = rail.copy()
         self._samples[:self._sample_count] = rail
-        self._recent = np.tile(rail, (_CONTINUATION_ROWS, 1))
 
     def resume(self, *, displacement: np.ndarray, velocity: np.ndarray,
                rail_history_m: np.ndarray) -> None:
@@ -407,8 +399,6 @@ class VehicleSimulator:
         self._state[:DOF_COUNT] = displacement
         self._state[DOF_COUNT:2 * DOF_COUNT] = velocity
         self._samples[:self._sample_count] = history
-        self._recent = np.vstack([np.tile(history[0], (_CONTINUATION_ROWS, 1)),
-                                  history])[-_CONTINUATION_ROWS:]
         self._last_rail = history[-1].copy()
         self._state[2 * DOF_COUNT:] = self._equilibrium_acceleration()
 
@@ -450,7 +440,6 @@ class VehicleSimulator:
         self._pushed += 1
         count = self._sample_count
         self._samples[count:count + self._per_step] = rows
-        self._recent = np.vstack([self._recent, rows])[-_CONTINUATION_ROWS:]
         self._sample_count = count + self._per_step
         if self._sample_count < self._window:
             return None
@@ -477,7 +466,7 @@ class VehicleSimulator:
         else:
             solution = self._hertz.step(self._state, self._last_rail, window)
             self._state = solution.state
-            end_rail = self._end_weights @ window
+            end_rail = solution.rail_m
             force, lost = solution.force_n, solution.lost
             self._substeps_taken += self._hertz.take_substep_count()
             floor = self._floor_map @ self._state[2 * DOF_COUNT:]
@@ -493,7 +482,10 @@ class VehicleSimulator:
     def flush(self) -> list[StepResult]:
         """Take the steps still waiting for look-ahead, on the rail continued smoothly past
         the last sample (:func:`continuation`); the run ends there (or restarts on a rail)."""
-        continued = continuation(self._recent, self._lookahead_steps * self._per_step)
+        # the buffer holds the samples not yet stepped past, with the level rail before the
+        # first (look-ahead + history rows: more than the continuation's four)
+        continued = continuation(self._samples[:self._sample_count],
+                                 self._lookahead_steps * self._per_step)
         rows = continued.reshape(-1, self._per_step, WHEEL_COUNT)
         return [result for result in map(self.push, rows) if result is not None]
 
