@@ -215,6 +215,12 @@ class VehicleSimulatorNode(Node):
             throttled_warning(self, f'irregularity stream {checked.verdict.value}: '
                               f'{checked.reason or "handled"}')
         with self._condition:
+            if checked.new_segment:
+                # the old segment's last samples that do not fill an output step are dropped,
+                # so that the new one begins with a step
+                for _ in range(len(self._queue) % self._samples_per_step):
+                    self._queue.pop()
+                    self._counters.dropped_samples += 1
             if self._queue.maxlen is not None:
                 overflow = len(self._queue) + len(checked.samples) - self._queue.maxlen
                 self._counters.dropped_samples += max(overflow, 0)
@@ -317,17 +323,10 @@ class VehicleSimulatorNode(Node):
         while not self._plans.empty():
             self._simulator.apply(self._plans.get())
             self._counters.stiffness_changes += 1
-        # a sample row: position, left, right, bridged flag, begins-a-segment flag (stream.py)
-        starts = [index for index, row in enumerate(samples) if row[4]]
-        if starts and starts[0] > 0:
-            # a segment begins inside one output step's samples: the rows before it are the
-            # old segment's last, too few for a step
-            self._counters.dropped_samples += starts[0]
-            samples = samples[starts[0]:]
-            if len(samples) < self._samples_per_step:
-                self._counters.dropped_samples += len(samples)
-                return
-        for step in self._follower.push(samples, new_segment=bool(starts), starved=waited):
+        # a sample row: position, left, right, bridged flag, begins-a-segment flag (stream.py);
+        # a segment begins with an output step (_on_chunk aligns it)
+        for step in self._follower.push(samples, new_segment=bool(samples[0][4]),
+                                        starved=waited):
             self._counters.steps += 1
             self._publish(step)
 

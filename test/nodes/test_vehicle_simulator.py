@@ -136,6 +136,31 @@ def _chunk_message(first: int, count: int = 10, *, value: float = 1e-5) -> Float
     return message
 
 
+def test_a_segment_begins_with_an_output_step(graph_runner, probe):
+    # 10 samples per output step: a restart after 15 samples leaves 5 that fill no step;
+    # they are dropped and the new segment's first step begins at its first sample
+    graph_runner.start(SIM, parameters={'pacing': 'lockstep', 'substeps': 10,
+                                        'input_samples_per_step': 10})
+    probe.wait_connected()
+    publisher = probe.node.create_publisher(Float64MultiArray, graph.IRREGULARITY_TOPIC,
+                                            STREAM_QOS)
+    wait_for_subscribers(publisher, 1, timeout_s=20.0)
+    for message in (_chunk_message(0, 15), _chunk_message(0, 20)):   # index 0: a restart
+        publisher.publish(message)
+        time.sleep(0.05)
+    # segment 0: one step (flushed at the restart); segment 1: two pushes, one step out
+    probe.wait_until(lambda: len(probe.steps) >= 2, timeout_s=20.0)
+    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['segments'] == 2,
+                     timeout_s=10.0)
+    probe.wait(0.5)
+    records = decode_records(probe.records())
+    assert records.segment.tolist() == [0, 1] and records.step_index.tolist() == [1, 2]
+    assert probe.statuses[-1]['dropped_samples'] == 5
+    assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
+    assert graph_runner.stop() == {SIM: 0}
+    _no_tracebacks(graph_runner)
+
+
 def test_bad_stream_messages_are_dropped_and_counted(graph_runner, probe):
     graph_runner.start(SIM, parameters={'pacing': 'lockstep'})
     probe.wait_connected()
