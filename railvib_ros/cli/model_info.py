@@ -8,6 +8,7 @@ from railvib_ros.cli.common import add_vehicle_arguments, run_cli
 from railvib_ros.model.assembly import (
     assemble, dominant_dof, modal_frequencies_hz, static_equilibrium)
 from railvib_ros.model.integrator import newmark_frequency_ratio
+from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.presets import load_vehicle_config, static_deflection_warning
 
 
@@ -37,8 +38,10 @@ def _report(arguments: argparse.Namespace) -> int:
         print(f'  WARNING: {warning}')
     frequencies, shapes = modal_frequencies_hz(matrices)
     step_s = settings.model_step_s
+    in_use = ('the exact propagator in use shows them at their frequency'
+              if settings.integrator is Integrator.EXACT else 'the Newmark in use')
     print(f'  modal frequencies (linear contact; Newmark at {step_s * 1e3:g} ms shows them '
-          'at the ratio given):')
+          f'at the ratio given; {in_use}):')
     for index, frequency in enumerate(frequencies):
         ratio = newmark_frequency_ratio(frequency, step_s)
         dof = dominant_dof(shapes[:, index], matrices.mass)
