@@ -29,6 +29,7 @@ setup(
             'track_profile = railvib_ros.cli.track_profile:main',
             'sweep = railvib_ros.cli.sweep:main',
             'analyze = railvib_ros.cli.analyze:main',
+            'bag_repair = railvib_ros.cli.bag_repair:main',
             'demo = railvib_ros.cli.demo:main',
             'track_irregularity = railvib_ros.nodes.track_irregularity:main',
             'vehicle_simulator = railvib_ros.nodes.vehicle_simulator:main',

@@ -1,11 +1,10 @@
 """Graph benchmark: track_irregularity -> vehicle_simulator -> bag_recorder over real DDS.
 
 Starts the three node executables with :class:`railvib_ros.graph_runner.GraphRunner` (own ROS
-domain), in the order of the graph tests: recorder, simulator, then (once the recorder is
-connected to every recorded output, ``wait_for_connections``) the generator, which waits for
-its two subscribers (simulator, recorder) before the first chunk. A probe node in this process
-listens to ``/railvib/vehicle/status``. Stop is SIGINT through ``GraphRunner.stop()`` (reverse
-start order: generator, simulator, recorder); every exit code must be 0.
+domain): recorder, simulator, then the generator, which streams once both are ready
+(``wait_for_nodes``: matched with it and with each other, railvib_ros.readiness). A probe node
+in this process listens to ``/railvib/vehicle/status``. Stop is SIGINT through
+``GraphRunner.stop()`` (reverse start order: generator, simulator, recorder); every exit code must be 0.
 
 Cases (``--cases``, comma-separated):
 
@@ -215,7 +214,7 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
     """Run one case in its own GraphRunner; return the measured figures."""
     import rclpy
 
-    from railvib_ros.graph_runner import GraphRunner, wait_for_connections
+    from railvib_ros.graph_runner import GraphRunner
 
     bag = work / f'bag_{case.name}'
     result: dict[str, Any] = {'case': case.name}
@@ -229,11 +228,9 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
             'bag_path': str(bag), 'record_typed_topics': case.record_typed})}
         procs[graph.SIMULATOR_NODE] = runner.start(graph.SIMULATOR_NODE, parameters={
             'pacing': case.pacing, 'publish_per_wheel': True})
-        recorded = (graph.STEP_TOPIC,) + (graph.TYPED_TOPICS if case.record_typed else ())
-        wait_for_connections(recorded, context=context, timeout_s=CONNECT_TIMEOUT_S)
         procs[graph.TRACK_NODE] = runner.start(graph.TRACK_NODE, parameters={
             'duration_s': case.track_s, 'rate_scale': case.rate_scale,
-            'wait_for_subscribers': 2})
+            'wait_for_nodes': [graph.SIMULATOR_NODE, graph.RECORDER_NODE]})
         sampler = CpuSampler(pids={name: p.process.pid for name, p in procs.items()})
         sampler.start()
         if not wait_for(lambda: probe.steps() > 0, CONNECT_TIMEOUT_S):

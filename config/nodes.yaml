@@ -10,6 +10,8 @@ bag_recorder:
     storage: mcap                 # mcap or sqlite3
     qos_depth: 5000               # subscription history depth (messages), as the publishers
     executor: events              # events (EventsExecutor) or single (SingleThreadedExecutor)
+    checkpoint_period_s: 0.05     # received messages put on disk this often (s): what a kill -9
+                                  # can lose; bag_repair recovers the rest
 
 # Track irregularity generator. The seed, speed, sample rate, band and scaling default to the
 # preset's (config/track.yaml) and can be overridden here or with -p.
@@ -23,7 +25,8 @@ track_irregularity:
                                   # 50-400 ms stalls seen on the 2-core machine
     start_position_m: 0.0         # track position of the first sample; fade-in starts here
     duration_s: 0.0               # stop after this much track time (s); 0 = stream forever
-    wait_for_subscribers: 1       # start once this many subscriptions match (0 = at once)
+    wait_for_nodes:               # stream once these are ready (matched both ways); the demo
+      - vehicle_simulator         # and the launch file add bag_recorder when they record
 
 # Vehicle simulator. Preset, Ks3 and Cs3 default to config/vehicle.yaml; substeps, contact model
 # and integrator too when left 0 / ''.

@@ -26,6 +26,8 @@ IRREGULARITY_TOPIC = '/railvib/track/irregularity'
 STEP_TOPIC = '/railvib/vehicle/step'
 CLOCK_TOPIC = '/clock'
 STATUS_TOPIC = '/railvib/vehicle/status'
+READY_TOPIC = '/railvib/ready'
+"""Latched start-up handshake reports (railvib_ros.readiness), JSON in std_msgs/String."""
 
 # Message layouts: the irregularity chunk in railvib_ros.stream, the aggregated step record in
 # railvib_ros.step_record.
@@ -72,6 +74,7 @@ TOPIC_TYPES: dict[str, str] = {
     STEP_TOPIC: FLOAT64_MULTI_ARRAY,
     CLOCK_TOPIC: CLOCK,
     STATUS_TOPIC: STRING,
+    READY_TOPIC: STRING,
     **{hub_acceleration_topic(w): ACCEL_STAMPED for w in WHEELS},
     **{contact_force_topic(w): WRENCH_STAMPED for w in WHEELS},
 }

@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any, Mapping, Sequence
+from typing import IO, Any, Mapping
 
 from railvib_ros import graph
 
@@ -31,6 +31,9 @@ DOMAIN_ID_MAX = 101
 ephemeral port range on Linux."""
 
 LOCK_DIR = Path(tempfile.gettempdir()) / 'railvib_ros_domains'
+CLIENT_NODE = 'railvib_test_client'
+"""Name of a test's own rclpy node on the graph: a generator started with ``wait_for_nodes``
+naming it waits for it (give the node a :class:`railvib_ros.nodes.readiness.ReadinessReporter`)."""
 STOP_TIMEOUT_S = 10.0
 STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
 
@@ -269,31 +272,6 @@ def wait_for_node(name: str, *, context: Any, timeout_s: float) -> None:
         while name not in probe.get_node_names():
             if time.monotonic() > deadline:
                 raise TimeoutError(f'node {name} did not appear within {timeout_s} s')
-            time.sleep(0.05)
-    finally:
-        probe.destroy_node()
-
-
-def wait_for_connections(topics: Sequence[str], *, context: Any, timeout_s: float) -> None:
-    """Block until every topic has at least one publisher and one subscription in the graph.
-
-    Use it before starting the stream, so that a recorder misses no output of the first step.
-
-    Raises:
-        TimeoutError: if some topic is not connected within ``timeout_s`` (s).
-    """
-    import rclpy
-
-    probe = rclpy.create_node(f'railvib_probe_{os.getpid()}', context=context,
-                              start_parameter_services=False)
-    try:
-        deadline = time.monotonic() + timeout_s
-        waiting = list(topics)
-        while waiting:
-            waiting = [topic for topic in waiting if not (
-                probe.count_publishers(topic) and probe.count_subscribers(topic))]
-            if waiting and time.monotonic() > deadline:
-                raise TimeoutError(f'{waiting[0]} not connected within {timeout_s} s')
             time.sleep(0.05)
     finally:
         probe.destroy_node()

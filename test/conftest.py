@@ -6,7 +6,7 @@ from typing import Iterator
 
 import pytest
 
-from railvib_ros.graph_runner import GraphRunner
+from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner
 
 
 @pytest.fixture
@@ -24,7 +24,10 @@ def ros_node(graph_runner: GraphRunner) -> Iterator[object]:
     """An rclpy node of the test process in ``graph_runner``'s domain."""
     import rclpy
 
-    node = rclpy.create_node('railvib_test_client', context=graph_runner.client_context())
+    from railvib_ros.nodes.readiness import ReadinessReporter
+
+    node = rclpy.create_node(CLIENT_NODE, context=graph_runner.client_context())
+    ReadinessReporter(node)  # a generator started with wait_for_nodes [CLIENT_NODE] waits for it
     try:
         yield node
     finally:

@@ -12,7 +12,8 @@ end_s, steps, ks3_n_per_m, cs3_n_s_per_m, wheel``, the wheel metrics of
 railvib_ros.analysis.metrics and the segment's ride comfort per car floor point — and
 ``analysis_time_history.png`` (Ks3 changes marked). P0 for the force metrics comes from the
 vehicle preset (``--preset``). A segment shorter than two fluctuation windows gets an empty
-fluctuation coefficient; one shorter than 2 steps is skipped. Errors print one line
+fluctuation coefficient; one shorter than 2 steps is skipped. ``--repair`` first makes a bag
+whose recorder was killed readable (as ``bag_repair``). Errors print one line
 ``analyze: error: ...`` and return 2.
 """
 from __future__ import annotations
@@ -30,11 +31,13 @@ from railvib_ros.analysis.bag import (
 from railvib_ros.analysis.comfort import COMFORT_COLUMNS, comfort_row
 from railvib_ros.analysis.metrics import (
     acceleration_metrics, DEFAULT_WINDOW_S, force_metrics, WHEEL_METRICS)
+from railvib_ros.cli.bag_repair import describe
 from railvib_ros.cli.common import run_cli
 from railvib_ros.cli.sweep import load_study
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.recording import repair_bag
 from railvib_ros.step_record import StepRecords
 
 PROG = 'analyze'
@@ -81,6 +84,8 @@ def _format(value: Any) -> Any:
 
 
 def _analyze(arguments: argparse.Namespace) -> int:
+    if arguments.repair:
+        print(describe(repair_bag(Path(arguments.bag))))
     records = read_step_records(arguments.bag, topic=arguments.topic)
     params = load_vehicle_config(arguments.config).preset(arguments.preset)
     static_load = assemble(params).contact.static_load_n
@@ -142,6 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='fluctuation-coefficient window (s; default: study.yaml\'s '
                         'fluctuation_window_s, as the sweep)')
     parser.add_argument('--no-figures', action='store_true', help='write the CSV only')
+    parser.add_argument('--repair', action='store_true',
+                        help='first repair a bag whose recorder was killed (as bag_repair)')
     return parser
 
 

@@ -81,7 +81,7 @@ def _wait_for_steps(latest: dict, steps: int, runner, timeout_s: float) -> None:
 
 
 def _run(arguments: argparse.Namespace) -> int:
-    from railvib_ros.graph_runner import GraphRunner, set_parameters, wait_for_connections
+    from railvib_ros.graph_runner import GraphRunner, set_parameters
     from railvib_ros.nodes.vehicle_simulator import STIFFNESS
 
     settings = validate(load_yaml(config_path('demo.yaml')), DEMO_SCHEMA,
@@ -104,12 +104,11 @@ def _run(arguments: argparse.Namespace) -> int:
         runner.start(graph.SIMULATOR_NODE)  # real-time pacing, from nodes.yaml
         latest, close = _status_watcher(context)
         try:
-            outputs = (graph.STEP_TOPIC,) + (graph.TYPED_TOPICS if settings[
-                'record_typed_topics'] else ())
-            wait_for_connections(outputs, context=context, timeout_s=30.0)
-            # the stream's subscribers: the simulator and the recorder
-            runner.start(graph.TRACK_NODE, parameters={'duration_s': duration_s,
-                                                       'wait_for_subscribers': 2})
+            # the stream starts once the simulator and the recorder are matched to it and to
+            # each other (railvib_ros.readiness)
+            runner.start(graph.TRACK_NODE, parameters={
+                'duration_s': duration_s,
+                'wait_for_nodes': [graph.SIMULATOR_NODE, graph.RECORDER_NODE]})
             print(f'streaming {duration_s:g} s of track at 1 kHz ...')
             _wait_for_steps(latest, steps // 2, runner, timeout_s=duration_s + 60.0)
             (result,) = set_parameters(graph.SIMULATOR_NODE, {STIFFNESS: stiffness}, 10.0,

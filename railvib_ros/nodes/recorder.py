@@ -5,6 +5,10 @@ without deserialisation, stamped with the node clock at reception (wall time, or
 ``use_sim_time``). Message definitions come from the rosbags ``ROS2_KILTED`` type store, so
 ``rosbags.highlevel.AnyReader`` and ``mcap-ros2-support`` can decode the bag. SIGINT/SIGTERM
 closes the bag (index and ``metadata.yaml`` written) and logs the per-topic message counts.
+The bag is written crash-safe (:class:`railvib_ros.recording.CrashSafeWriter`): every
+``checkpoint_period_s`` of wall time what was received is put on disk and ``metadata.yaml`` kept
+current, so after a kill -9 ``bag_repair`` (or ``analyze --repair``) recovers all but the last
+checkpoint period.
 
 Parameters (all read-only, from ``config/nodes.yaml`` section ``bag_recorder``):
     bag_path (string): bag directory to create; empty → ``rosbag2_<UTC time>`` in the cwd.
@@ -13,6 +17,7 @@ Parameters (all read-only, from ``config/nodes.yaml`` section ``bag_recorder``):
     storage (string): ``mcap`` or ``sqlite3``.
     qos_depth (int): subscription history depth (messages), 1 … 100000.
     executor (string): ``events`` (EventsExecutor) or ``single`` (SingleThreadedExecutor).
+    checkpoint_period_s (double): at most this much wall time of messages is lost on kill -9.
 """
 from __future__ import annotations
 
@@ -20,9 +25,10 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import WriterError
 from rosbags.typesys import Stores, get_typestore
 
 from railvib_ros import graph
@@ -30,8 +36,9 @@ from railvib_ros.errors import ConfigError
 from railvib_ros.nodes.common import STREAM_QOS, ExecutorKind, log_at_exit, run_node
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
+from railvib_ros.nodes.readiness import ReadinessReporter
+from railvib_ros.recording import CrashSafeWriter, STORAGES
 
-STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 EXECUTORS = {kind.value: kind for kind in ExecutorKind}
 
 
@@ -60,6 +67,8 @@ SPECS = (
     ParameterSpec('qos_depth', int, 'subscription history depth (messages)', low=1,
                   high=100000),
     ParameterSpec('executor', str, 'rclpy executor', choices=tuple(EXECUTORS)),
+    ParameterSpec('checkpoint_period_s', float, 'wall time between putting the received '
+                  'messages on disk (s): what a kill -9 can lose', low=0.01, high=10.0),
 )
 
 
@@ -90,38 +99,37 @@ class BagRecorder(Node):
         path = Path(bag_path or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.gmtime()))
         self.bag_path = path
         try:
-            self._writer = Writer(path, version=Writer.VERSION_LATEST,
-                                  storage_plugin=STORAGES[storage])
-            self._writer.open()
+            self._writer = CrashSafeWriter(path, storage)
         except (WriterError, OSError) as exc:  # exists already, or cannot be created
             raise ConfigError(f'bag_path: {exc}') from None
         typestore = get_typestore(Stores.ROS2_KILTED)
-        self.counts: dict[str, int] = dict.fromkeys(wanted, 0)
         qos = QoSProfile(history=STREAM_QOS.history, depth=depth,
                          reliability=STREAM_QOS.reliability, durability=STREAM_QOS.durability)
         for topic in wanted:
-            connection = self._writer.add_connection(topic, graph.TOPIC_TYPES[topic],
-                                                     typestore=typestore)
-            self.create_subscription(classes[topic], topic, self._writer_callback(
-                topic, connection), qos, raw=True)
+            connection = self._writer.add_connection(topic, graph.TOPIC_TYPES[topic], typestore)
+            self.create_subscription(classes[topic], topic, self._writer_callback(connection),
+                                     qos, raw=True)
+        # wall time, so that checkpoints go on with use_sim_time and no /clock
+        self.create_timer(values['checkpoint_period_s'], self._writer.checkpoint,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        ReadinessReporter(self)
         self.get_logger().info(f'recording {len(wanted)} topics to {path} ({storage})')
 
-    def _writer_callback(self, topic: str, connection: Any) -> Callable[[bytes], None]:
+    def _writer_callback(self, connection: Any) -> Callable[[bytes], None]:
         write = self._writer.write
         now = self.get_clock().now
-        counts = self.counts
 
         def on_message(data: bytes) -> None:
             write(connection, now().nanoseconds, data)
-            counts[topic] += 1
 
         return on_message
 
     def close(self) -> None:
         """Close the bag (index, ``metadata.yaml``) and log the per-topic counts."""
         self._writer.close()
-        total = sum(self.counts.values())
-        detail = ', '.join(f'{topic}={count}' for topic, count in self.counts.items())
+        counts = self._writer.counts
+        total = sum(counts.values())
+        detail = ', '.join(f'{topic}={count}' for topic, count in counts.items())
         log_at_exit(self, f'closed {self.bag_path}: {total} messages ({detail})')
 
 

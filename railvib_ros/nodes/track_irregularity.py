@@ -4,6 +4,9 @@ The profile comes from a preset of ``config/track.yaml``, with the node's parame
 overriding its seed, speed, sample rate, band and scaling. Chunks follow the layout of
 :mod:`railvib_ros.stream`; they are published on a wall-clock schedule ``rate_scale`` times
 faster than real time, ``lead_s`` ahead of it, so that a real-time consumer never waits.
+Streaming starts when every node of ``wait_for_nodes`` is ready (:mod:`railvib_ros.readiness`):
+its subscription matched with this publisher both ways, and its own outputs matched with every
+other waited-for node that subscribes to them; until then the node logs what it waits for.
 """
 from __future__ import annotations
 
@@ -19,14 +22,17 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
-from railvib_ros.nodes.common import run_node, run_until_shutdown, STREAM_QOS
+from railvib_ros.nodes.common import run_node, run_until_shutdown, STREAM_QOS, throttled_warning
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
+from railvib_ros.nodes.readiness import ReadinessGate
 from railvib_ros.stream import chunk_layout, encode_chunk
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer, ScalingMode
 
 NODE_NAME = graph.TRACK_NODE
+WAIT_REPORT_S = 2.0
+"""Waiting longer than this (s) for the nodes of ``wait_for_nodes`` is logged (every 5 s)."""
 SPECS = (
     ParameterSpec('track_preset', str, 'track preset of track.yaml ("" = default)'),
     ParameterSpec('track_config_file', str, 'track YAML ("" = the package\'s own)'),
@@ -39,8 +45,8 @@ SPECS = (
                   'profile fades in from there', low=-1.0e9, high=1.0e9),
     ParameterSpec('duration_s', float, 'stop streaming after this much track time (s; 0 = '
                   'never)', low=0.0, high=1.0e9),
-    ParameterSpec('wait_for_subscribers', int, 'start streaming once this many subscriptions '
-                  'match (0 = at once), so no consumer misses the start', low=0, high=100),
+    ParameterSpec('wait_for_nodes', list, 'start streaming once these nodes are ready (matched '
+                  'both ways, see railvib_ros.readiness); [] = at once'),
 )
 # overrides of the preset: declared with the preset's own values as defaults
 OVERRIDE_SPECS = (
@@ -109,7 +115,7 @@ class TrackIrregularityNode(Node):
                                if values['duration_s'] > 0 else None)
         self._publisher = self.create_publisher(Float64MultiArray, graph.IRREGULARITY_TOPIC,
                                                 STREAM_QOS)
-        self._wait_for_subscribers = values['wait_for_subscribers']
+        self._gate = ReadinessGate(self, self._publisher, values['wait_for_nodes'] or ())
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name='streamer', daemon=True)
         self._thread.start()
@@ -134,9 +140,12 @@ class TrackIrregularityNode(Node):
         run_until_shutdown(self, self._stream_chunks)
 
     def _stream_chunks(self) -> None:
-        while (self._publisher.get_subscription_count() < self._wait_for_subscribers
-               and not self._stop.wait(0.01)):
-            pass
+        waited = time.monotonic()
+        while (missing := self._gate.missing()) and not self._stop.wait(0.01):
+            if time.monotonic() - waited > WAIT_REPORT_S:
+                throttled_warning(self, f'waiting for: {"; ".join(missing)}', period_s=5.0)
+        if self._gate.waited_for:
+            self.get_logger().info(f'{", ".join(self._gate.waited_for)} ready: streaming')
         started = time.perf_counter()
         message = Float64MultiArray()
         message.layout.dim = self._layout(self._chunk)

@@ -40,6 +40,7 @@ from railvib_ros.nodes.common import (
 from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, ParameterSpec,
     refuse_unknown_parameters)
+from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 from railvib_ros.stream import StreamMonitor, Verdict
 
@@ -158,6 +159,7 @@ class VehicleSimulatorNode(Node):
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.create_timer(values['status_period_s'], self._publish_status,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        ReadinessReporter(self)
         self._thread = threading.Thread(target=self._loop, name='stepper', daemon=True)
         self._thread.start()
         self.get_logger().info(

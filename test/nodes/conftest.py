@@ -53,11 +53,16 @@ class Probe:
         while not self._stop.is_set() and self.node.context.ok():
             self._executor.spin_once(timeout_sec=0.02)
 
+    def spin_also(self, node) -> None:
+        """Spin another node of the test process (same context) with the probe's."""
+        self._executor.add_node(node)
+
     def close(self) -> None:
         """Stop spinning."""
         self._stop.set()
         self._thread.join(timeout=2.0)
-        self._executor.remove_node(self.node)
+        for node in list(self._executor.get_nodes()):
+            self._executor.remove_node(node)
 
     @staticmethod
     def wait(seconds: float) -> None:

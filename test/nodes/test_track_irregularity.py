@@ -19,8 +19,9 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64MultiArray
 
 from railvib_ros import graph
-from railvib_ros.graph_runner import GraphRunner
+from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner
 from railvib_ros.nodes.common import STREAM_QOS
+from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.stream import FIELDS_LABEL, SAMPLES_LABEL
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
@@ -29,7 +30,8 @@ TRACK = graph.TRACK_NODE
 CHUNK = 10           # config/nodes.yaml track_irregularity.chunk_samples
 DEFAULT_RATE_HZ = 1000.0  # sample_rate_hz of the default preset fra_class_5_metro
 DEFAULT_SEED = 5     # seed of fra_class_5_metro (config/track.yaml)
-LEAD_S = 0.3         # config/nodes.yaml track_irregularity.lead_s
+LEAD_S = 0.3         # at least config/nodes.yaml's track_irregularity.lead_s
+PROBE = {'wait_for_nodes': [CLIENT_NODE]}  # the generator streams to the test's probe node
 
 
 class StreamReader:
@@ -101,6 +103,7 @@ def _other_graph(tmp_path: Path, label: str) -> Iterator[tuple[GraphRunner, Stre
 
     with GraphRunner(log_dir=tmp_path / label) as runner:
         node = rclpy.create_node(f'railvib_test_{label}', context=runner.client_context())
+        ReadinessReporter(node)
         executor = SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
         reader = StreamReader(node)
@@ -126,7 +129,7 @@ def test_stream_is_the_synthesizers_stream(graph_runner, probe):
     start_m = 120.0
     reader = StreamReader(probe.node)
     node = graph_runner.start(TRACK, parameters={
-        'seed': 7, 'start_position_m': start_m, 'duration_s': 0.505, 'rate_scale': 4.0})
+        'seed': 7, 'start_position_m': start_m, 'duration_s': 0.505, 'rate_scale': 4.0, **PROBE})
     probe.wait_until(lambda: reader.sample_count() >= 505, timeout_s=30.0)
     probe.wait(0.5)  # nothing may follow the last sample
     chunks = reader.snapshot()
@@ -157,9 +160,9 @@ def test_same_seed_same_stream_other_seed_other_stream(tmp_path):
     count = 300
     with contextlib.ExitStack() as stack:
         graphs = [stack.enter_context(_other_graph(tmp_path, f'run{i}')) for i in range(3)]
-        for (runner, _), seed in zip(graphs, (3, 3, 4)):
-            runner.start(TRACK, parameters={'seed': seed, 'duration_s': 0.3,
-                                            'rate_scale': 4.0})
+        for index, ((runner, _), seed) in enumerate(zip(graphs, (3, 3, 4))):
+            runner.start(TRACK, parameters={'seed': seed, 'duration_s': 0.3, 'rate_scale': 4.0,
+                                            'wait_for_nodes': [f'railvib_test_run{index}']})
         for _, reader in graphs:
             _wait_until(lambda reader=reader: reader.sample_count() >= count, timeout_s=30.0)
         first, again, other = (reader.samples() for _, reader in graphs)
@@ -176,7 +179,8 @@ def test_same_seed_same_stream_other_seed_other_stream(tmp_path):
 def test_pacing_follows_rate_scale(graph_runner, probe, rate_scale, duration_s):
     # chunks are due at elapsed wall time x rate x rate_scale, lead_s x rate samples ahead
     reader = StreamReader(probe.node)
-    graph_runner.start(TRACK, parameters={'duration_s': duration_s, 'rate_scale': rate_scale})
+    graph_runner.start(TRACK, parameters={'duration_s': duration_s, 'rate_scale': rate_scale,
+                                          **PROBE})
     total = int(duration_s * DEFAULT_RATE_HZ)
     probe.wait_until(lambda: reader.sample_count() >= total, timeout_s=30.0 + duration_s)
     chunks = reader.snapshot()
@@ -197,14 +201,23 @@ def test_pacing_follows_rate_scale(graph_runner, probe, rate_scale, duration_s):
     assert graph_runner.stop() == {TRACK: 0}
 
 
-def test_nothing_is_published_before_the_required_subscribers_match(graph_runner, probe):
+def test_nothing_is_published_before_every_waited_for_node_is_ready(graph_runner, probe):
+    import rclpy
+
     first = StreamReader(probe.node)
-    node = graph_runner.start(TRACK, parameters={'wait_for_subscribers': 2, 'duration_s': 0.5,
-                                                 'rate_scale': 2.0})
+    node = graph_runner.start(TRACK, parameters={
+        'wait_for_nodes': [CLIENT_NODE, 'railvib_test_second'], 'duration_s': 0.5,
+        'rate_scale': 2.0})
     probe.wait_until(lambda: first.subscription.get_publisher_count() >= 1, timeout_s=30.0)
-    probe.wait(1.0)  # the generator sees one subscription: it must not start
+    # one of the two waited-for nodes is there and matched: the generator must not start, and
+    # says what it waits for
+    probe.wait_until(lambda: 'waiting for: /railvib_test_second: no ready report' in
+                     node.stderr(), timeout_s=10.0)
     assert first.snapshot() == []
-    second = StreamReader(probe.node)
+    second_node = rclpy.create_node('railvib_test_second', context=probe.node.context)
+    second = StreamReader(second_node)
+    ReadinessReporter(second_node)
+    probe.spin_also(second_node)
     probe.wait_until(lambda: first.sample_count() >= 500 and second.sample_count() >= 500,
                      timeout_s=30.0)
     for reader in (first, second):
@@ -212,6 +225,7 @@ def test_nothing_is_published_before_the_required_subscribers_match(graph_runner
         assert samples[0, 0] == 0  # index 0 arrives first: nobody missed the start
         np.testing.assert_array_equal(samples[:, 0], np.arange(500))
     np.testing.assert_array_equal(first.samples(), second.samples())
+    assert 'ready: streaming' in node.stderr()
     assert graph_runner.stop() == {TRACK: 0}
     _no_traceback(node)
 
@@ -240,7 +254,7 @@ def test_preset_outside_the_spectrum_validity_only_warns(graph_runner, probe):
     # 10 kHz sampling: 0.1 s = 1000 samples, in chunks of 100
     reader = StreamReader(probe.node)
     node = graph_runner.start(TRACK, parameters={
-        'track_preset': 'paper_condition_1', 'duration_s': 0.1, 'chunk_samples': 100})
+        'track_preset': 'paper_condition_1', 'duration_s': 0.1, 'chunk_samples': 100, **PROBE})
     probe.wait_until(lambda: reader.sample_count() >= 1000, timeout_s=30.0)
     probe.wait_until(lambda: 'lies outside' in node.stderr(), timeout_s=5.0)
     assert node.process.poll() is None
@@ -254,7 +268,7 @@ def test_preset_outside_the_spectrum_validity_only_warns(graph_runner, probe):
 
 def test_read_only_parameters_are_refused_live(graph_runner, probe):
     reader = StreamReader(probe.node)
-    node = graph_runner.start(TRACK, parameters={'duration_s': 4.0})
+    node = graph_runner.start(TRACK, parameters={'duration_s': 4.0, **PROBE})
     probe.wait_until(lambda: reader.sample_count() >= 500, timeout_s=30.0)
     for name, value in (('seed', 9), ('rate_scale', 2.0), ('track_preset', 'german_low_metro'),
                         ('duration_s', 0.0)):
@@ -271,12 +285,12 @@ def test_read_only_parameters_are_refused_live(graph_runner, probe):
     _no_traceback(node)
 
 
-@pytest.mark.parametrize('moment', ['starting', 'waiting_for_subscribers', 'streaming'])
+@pytest.mark.parametrize('moment', ['starting', 'waiting_for_nodes', 'streaming'])
 def test_sigint_exits_0_without_traceback(graph_runner, probe, moment):
     reader = StreamReader(probe.node)
-    node = graph_runner.start(TRACK, parameters={
-        'wait_for_subscribers': 5 if moment == 'waiting_for_subscribers' else 1})
-    if moment == 'waiting_for_subscribers':
+    node = graph_runner.start(TRACK, parameters={'wait_for_nodes': [CLIENT_NODE] + (
+        ['nobody'] if moment == 'waiting_for_nodes' else [])})
+    if moment == 'waiting_for_nodes':
         probe.wait_until(lambda: reader.subscription.get_publisher_count() >= 1,
                          timeout_s=30.0)
     elif moment == 'streaming':

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from railvib_ros import graph
 from railvib_ros.analysis.bag import read_step_records
-from railvib_ros.graph_runner import wait_for_connections, wait_for_node, wait_for_subscribers
+from railvib_ros.graph_runner import CLIENT_NODE, wait_for_node, wait_for_subscribers
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import STREAM_QOS
@@ -274,13 +274,11 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
         'bag_path': str(bag), 'record_typed_topics': True})
     graph_runner.start(SIM, parameters={'pacing': 'realtime'})
-    # the recorder must be connected to every output before the first step
-    wait_for_connections(graph.TYPED_TOPICS + (graph.STEP_TOPIC,),
-                         context=graph_runner.client_context(), timeout_s=30.0)
-    # 3 subscribers of the stream: simulator, recorder, probe
-    graph_runner.start(TRACK, parameters={'duration_s': 3.0, 'wait_for_subscribers': 3})
     probe.node.create_subscription(Float64MultiArray, graph.IRREGULARITY_TOPIC,
                                    lambda message: None, STREAM_QOS)
+    # the recorder must be connected to every output before the first step: the handshake
+    graph_runner.start(TRACK, parameters={'duration_s': 3.0, 'wait_for_nodes': [
+        SIM, graph.RECORDER_NODE, CLIENT_NODE]})
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000 - LOOKAHEAD
                      and probe.statuses[-1]['waiting_for_input'], timeout_s=60.0)
     # a publisher that exits drops what its readers have not acknowledged yet: on a loaded

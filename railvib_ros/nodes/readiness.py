@@ -1,0 +1,115 @@
+"""ROS side of the start-up handshake (:mod:`railvib_ros.readiness`): report and wait.
+
+:class:`ReadinessReporter` makes any node publish what it is matched with on the latched
+:data:`railvib_ros.graph.READY_TOPIC`; :class:`ReadinessGate` tells the streamer which of the
+nodes it waits for are not ready yet. A test's own rclpy node can join the handshake with a
+reporter and be waited for like the graph's nodes.
+"""
+from __future__ import annotations
+
+import threading
+from typing import Iterable
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from railvib_ros import graph
+from railvib_ros.readiness import endpoint_name, matched_peers, missing_links, ReadyReport
+
+__all__ = ['READY_QOS', 'ReadinessGate', 'ReadinessReporter']
+
+READY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""Latched: a late subscriber gets each live node's last report; a dead node's goes with it."""
+
+REPORT_PERIOD_S = 0.05
+"""How often (s) a node re-checks its matches (it publishes only on a change)."""
+
+_INFRASTRUCTURE_TOPICS = frozenset({'/rosout', '/parameter_events', graph.READY_TOPIC})
+
+
+def _peers(infos: Iterable) -> list[str]:
+    return [endpoint_name(info.node_namespace, info.node_name) for info in infos]
+
+
+def own_report(node: Node) -> ReadyReport:
+    """What ``node``'s railvib publishers and subscriptions are matched with, now."""
+    subscribed = {
+        s.topic_name: matched_peers(s.get_publisher_count(),
+                                    _peers(node.get_publishers_info_by_topic(s.topic_name)))
+        for s in node.subscriptions if s.topic_name not in _INFRASTRUCTURE_TOPICS}
+    publishing = {
+        p.topic_name: matched_peers(p.get_subscription_count(),
+                                    _peers(node.get_subscriptions_info_by_topic(p.topic_name)))
+        for p in node.publishers if p.topic_name not in _INFRASTRUCTURE_TOPICS}
+    return ReadyReport(node=node.get_fully_qualified_name(), subscribed=subscribed,
+                       publishing=publishing)
+
+
+class ReadinessReporter:
+    """Publish ``node``'s :class:`ReadyReport` whenever it changes (checked every 50 ms).
+
+    Create it after the node's publishers and subscriptions; it reports from the first spin of
+    the node's executor on, i.e. once the node's callbacks can run.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._publisher = node.create_publisher(String, graph.READY_TOPIC, READY_QOS)
+        self._last = ''
+        self.timer = node.create_timer(REPORT_PERIOD_S, self._report)
+
+    def _report(self) -> None:
+        text = own_report(self._node).encode()
+        if text != self._last:
+            self._publisher.publish(String(data=text))
+            self._last = text
+
+
+class ReadinessGate:
+    """Collect the ready reports and say which of ``waited_for`` block ``publisher``'s stream.
+
+    Args:
+        node: the streaming node.
+        publisher: its stream publisher.
+        waited_for: node names; relative ones are resolved in ``node``'s namespace.
+    """
+
+    def __init__(self, node: Node, publisher, waited_for: Iterable[str]) -> None:
+        self._node = node
+        self._publisher = publisher
+        self.waited_for = tuple(
+            name if name.startswith('/') else endpoint_name(node.get_namespace(), name)
+            for name in waited_for)
+        self._reports: dict[str, ReadyReport] = {}
+        self._lock = threading.Lock()
+        self.malformed_reports = 0
+        node.create_subscription(String, graph.READY_TOPIC, self._on_report, READY_QOS)
+
+    def _on_report(self, message: String) -> None:
+        try:
+            report = ReadyReport.decode(message.data)
+        except ValueError:
+            self.malformed_reports += 1
+            return
+        with self._lock:
+            self._reports[report.node] = report
+
+    def missing(self) -> list[str]:
+        """Reasons the stream must still wait (empty: every waited-for node is ready)."""
+        if not self.waited_for:
+            return []
+        node, topic = self._node, self._publisher.topic_name
+        alive = {endpoint_name(namespace, name)
+                 for name, namespace in node.get_node_names_and_namespaces()}
+        with self._lock:  # a node that died since its report is not ready
+            reports = {name: r for name, r in self._reports.items() if name in alive}
+        topics = {t for report in reports.values() for t in report.publishing}
+        return missing_links(
+            streamer=node.get_fully_qualified_name(), stream_topic=topic,
+            stream_matched=matched_peers(self._publisher.get_subscription_count(),
+                                         _peers(node.get_subscriptions_info_by_topic(topic))),
+            waited_for=self.waited_for, reports=reports,
+            subscribers={t: _peers(node.get_subscriptions_info_by_topic(t)) for t in topics})
