@@ -4,7 +4,8 @@ Starts the three node executables with :class:`railvib_ros.graph_runner.GraphRun
 domain): recorder, simulator, then the generator, which streams once both are ready
 (``wait_for_nodes``: matched with it and with each other, railvib_ros.readiness). A probe node
 in this process listens to ``/railvib/vehicle/status``. Stop is SIGINT through
-``GraphRunner.stop()`` (reverse start order: generator, simulator, recorder); every exit code must be 0.
+``GraphRunner.stop()`` (reverse start order: generator, simulator, recorder); every exit
+code must be 0.
 
 Cases (``--cases``, comma-separated):
 

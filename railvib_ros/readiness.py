@@ -6,10 +6,10 @@ loses its first samples, a recorder matched late loses the first steps. So every
 reports, on a latched topic (:data:`railvib_ros.graph.READY_TOPIC`), which peers its
 subscriptions and publishers are matched with (:class:`ReadyReport`), and the generator starts
 streaming only when, for every node it waits for, each link among those nodes is matched at
-*both* ends (:func:`missing_links`): the generator's publisher with the node's subscription,
-and every publisher of a waited-for node with the subscription of every other waited-for node
-on that topic (the simulator's step output with the recorder's input). No ROS import: the ROS
-side is :mod:`railvib_ros.nodes.readiness`.
+*both* ends (:func:`missing_links`): the generator's publisher with the node's subscription
+(if it subscribes to the stream), and every publisher of a waited-for node with the
+subscription of every other waited-for node on that topic (the simulator's step output with the
+recorder's input). No ROS import: the ROS side is :mod:`railvib_ros.nodes.readiness`.
 """
 from __future__ import annotations
 
@@ -90,7 +90,8 @@ def missing_links(*, streamer: str, stream_topic: str, stream_matched: Iterable[
         if report is None:
             missing.append(f'{node}: no ready report (not started?)')
             continue
-        if node not in matched or streamer not in report.subscribed.get(stream_topic, ()):
+        if stream_topic in report.subscribed and (
+                node not in matched or streamer not in report.subscribed[stream_topic]):
             missing.append(f'{node}: {stream_topic} not matched both ways')
         for topic, peers in report.publishing.items():
             for reader in waited:

@@ -1,0 +1,108 @@
+"""Faults a user meets, over real DDS: nodes started in any order, a recorder killed with -9.
+
+Each test runs the graph's node processes in their own domain (GraphRunner); the bag is what
+is checked, read with rosbags after the nodes stopped.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+from ruamel.yaml import YAML
+
+from railvib_ros import graph
+from railvib_ros.analysis.bag import read_step_records
+from railvib_ros.cli import analyze, bag_repair
+from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner
+from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.reconstruction import kernel
+
+SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
+LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
+START_RUNS = 10  # per start order
+STREAM_S, RATE_HZ, CHUNK = 0.3, 1000, 10  # the default preset's rate, nodes.yaml's chunk
+STEPS = int(STREAM_S * RATE_HZ) - LOOKAHEAD  # the last samples are look-ahead only
+
+
+def _recorded_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic in the recorder's current metadata.yaml (rewritten every 1 s)."""
+    try:
+        text = (bag / 'metadata.yaml').read_text(encoding='utf-8')
+    except OSError:
+        return {}
+    information = YAML(typ='safe').load(text)['rosbag2_bagfile_information']
+    return {entry['topic_metadata']['name']: entry['message_count']
+            for entry in information['topics_with_message_count']}
+
+
+def _wait_until(condition, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'condition not met within {timeout_s} s')
+        time.sleep(0.05)
+
+
+def _first_stream_sample(bag: Path) -> list[int]:
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic == graph.IRREGULARITY_TOPIC]
+        return [int(reader.deserialize(data, c.msgtype).data[0])
+                for c, _, data in reader.messages(connections=connections)]
+
+
+@pytest.mark.parametrize('order', list(itertools.permutations((RECORDER, SIM, TRACK))),
+                         ids='-'.join)
+def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(tmp_path, order):
+    # the handshake (railvib_ros.readiness): the generator streams once the simulator and the
+    # recorder are matched with it and with each other, whoever starts first
+    parameters = {RECORDER: {}, SIM: {},
+                  TRACK: {'duration_s': STREAM_S, 'wait_for_nodes': [SIM, RECORDER]}}
+    for run in range(START_RUNS):
+        bag = tmp_path / f'bag{run}'
+        parameters[RECORDER] = {'bag_path': str(bag)}
+        with GraphRunner(log_dir=tmp_path / f'logs{run}') as runner:
+            for name in order:  # no wait between the starts
+                runner.start(name, parameters=parameters[name])
+            _wait_until(lambda: _recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= STEPS
+                        and _recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 30,
+                        timeout_s=60.0)
+            assert runner.stop() == {RECORDER: 0, SIM: 0, TRACK: 0}, run
+        records = read_step_records(bag)
+        np.testing.assert_array_equal(records.step_index, np.arange(1, STEPS + 1))
+        assert _first_stream_sample(bag) == list(range(0, int(STREAM_S * RATE_HZ), CHUNK)), run
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_recorder_killed_bag_repaired_holds_what_was_simulated(tmp_path, graph_runner, probe,
+                                                               storage, capsys):
+    bag = tmp_path / 'bag'
+    recorder = graph_runner.start(RECORDER, parameters={'bag_path': str(bag),
+                                                        'storage': storage})
+    graph_runner.start(SIM)
+    graph_runner.start(TRACK, parameters={'wait_for_nodes': [SIM, RECORDER, CLIENT_NODE]})
+    probe.wait_until(lambda: len(probe.steps) >= 4000, timeout_s=60.0)
+    os.kill(recorder.process.pid, signal.SIGKILL)
+    simulated = int(probe.steps[-1][0])  # the step index the simulator had published
+    recorder.returncode = recorder.process.wait()
+    assert graph_runner.stop() == {RECORDER: -signal.SIGKILL, SIM: 0, TRACK: 0}
+    assert bag_repair.main([str(bag)]) == 0
+    assert 'repaired' in capsys.readouterr().out
+    records = read_step_records(bag)
+    steps = records.step_index
+    np.testing.assert_array_equal(steps, np.arange(1, steps.size + 1))  # from 1, no hole
+    assert steps.size >= 0.99 * simulated, (steps.size, simulated)
+    if storage == 'mcap':  # mcap's own reader reads it whole, through the rebuilt summary
+        with next(bag.glob('*.mcap')).open('rb') as stream:
+            reader = make_reader(stream)
+            counts = reader.get_summary().statistics.channel_message_counts
+            assert sum(counts.values()) == steps.size + len(_first_stream_sample(bag))
+    assert analyze.main([str(bag), '--repair', '--output-dir', str(tmp_path / 'out'),
+                         '--no-figures']) == 0
+    assert 'complete, left as it is' in capsys.readouterr().out
