@@ -100,6 +100,10 @@ simulation:
   # a ramped live change of Ks3/Cs3 compiles the system at stages this far apart (s, ~2 ms
   # each, linear contact) and blends between neighbouring stages every step
   elastic_layer_ramp_stage_s: 0.05
+  # a stream segment that begins on a rail not at rest (a stream that moved, a simulator that
+  # joined a running stream) is faded in from its first heights over this time (s), as the
+  # generator fades its profile in at the start: the vehicle starts at rest, the rail does not
+  segment_fade_in_s: 0.5
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
 
 # Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).

@@ -1,6 +1,7 @@
 """Locating and validating the package's YAML configuration (the single source of defaults).
 
-The config directory is found, in order, from ``$RAILVIB_CONFIG_DIR``, the ament index
+The config directory is ``$RAILVIB_CONFIG_DIR`` when it is set (a directory that does not exist
+is an error, not a reason to use another one); otherwise the first that exists of the ament index
 (colcon install or ``pip install .``), ``<sys.prefix>/share/railvib_ros/config`` and the
 source tree (editable install). Every loader reports a bad file with one line that names the
 file and the key, through :class:`~railvib_ros.errors.ConfigError`.
@@ -25,11 +26,14 @@ def config_dir() -> Path:
     """Return the directory that holds the package's ``*.yaml`` files.
 
     Raises:
-        ConfigError: if no candidate directory exists.
+        ConfigError: ``$RAILVIB_CONFIG_DIR`` is not a directory, or no candidate exists.
     """
+    chosen = os.environ.get('RAILVIB_CONFIG_DIR')
+    if chosen:
+        if not Path(chosen).is_dir():
+            raise ConfigError(f'RAILVIB_CONFIG_DIR={chosen}: not a directory')
+        return Path(chosen)
     candidates: list[Path] = []
-    if os.environ.get('RAILVIB_CONFIG_DIR'):
-        candidates.append(Path(os.environ['RAILVIB_CONFIG_DIR']))
     try:
         from ament_index_python.packages import get_package_share_directory
 

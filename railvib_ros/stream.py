@@ -13,15 +13,19 @@ Continuity (what the simulator does with each chunk, :class:`Verdict`):
 - the next chunk in order is accepted; its first position must follow the last one by about
   one sample spacing (within half a spacing);
 - a gap of at most ``max_bridge_samples`` missing samples, with positions that agree with it,
-  is bridged: the missing samples are synthesised on the straight line between the samples on
-  either side and flagged (``bridged``), so the rail never steps;
+  is bridged: the missing heights are synthesised as the smoothest continuation of the samples
+  on either side (least squared third differences over :data:`BRIDGE_CONTEXT` samples each
+  side: value, slope and curvature carry on, where a straight line would put kinks in the
+  rail's slope) and flagged (``bridged``), so the rail never steps;
 - a new stream (another stream id, or index 0 from a generator without ids) is a *restart*:
   a new segment begins, on which the model starts again at rest in static equilibrium; a
   chunk of a stream that was replaced is ``stale``;
-- a chunk too far ahead in index or position is refused (``implausible``) and kept as a
-  candidate: if the next chunk continues the candidate, the stream has really moved and a new
-  segment begins with both (``resync``); if it continues the old stream the candidate was a
-  stray and is forgotten — either way the stream recovers within one chunk;
+- a chunk too far ahead in index or position, or whose sample spacing differs from the
+  stream's by more than 1 % (the speed changed at once: the rail under the wheels would jump
+  in vertical velocity), is refused (``implausible``) and kept as a candidate: if the next
+  chunk continues the candidate, the stream has really moved and a new segment begins with
+  both (``resync``); if it continues the old stream the candidate was a stray and is
+  forgotten — either way the stream recovers within one chunk;
 - a chunk behind the expected index (reordered, duplicate, or an old stream's stray) is
   dropped as ``stale``; one at another sample rate than the simulator's is refused
   (``rate_mismatch``), as are malformed and non-finite ones.
@@ -39,6 +43,9 @@ __all__ = ['CheckedChunk', 'chunk_layout', 'encode_chunk', 'StreamCounters', 'St
 SAMPLES_LABEL = 'samples'
 FIELDS_LABEL = 'index,position_m,left_m,right_m'
 FIELD_COUNT = 4
+BRIDGE_CONTEXT = 4
+"""Samples on each side of a gap its bridge is fitted to."""
+_SPACING_TOLERANCE = 0.01        # relative: a speed the vehicle can change to within a chunk
 _POSITION_TOLERANCE = 0.5       # of a sample spacing: what "follows" means for positions
 _RATE_TOLERANCE = 1e-6          # relative
 
@@ -136,6 +143,7 @@ class StreamMonitor:
         self._stream_id = ''
         self._next_index: int | None = None
         self._last = np.zeros(3)                  # position, left, right of the last sample
+        self._tail: np.ndarray | None = None      # the last BRIDGE_CONTEXT samples, likewise
         self._spacing_m = 0.0
         self._candidate: _Chunk | None = None
         self._retired: set[str] = set()            # ids of streams that were replaced
@@ -202,8 +210,15 @@ class StreamMonitor:
                 f'index {chunk.first} at {chunk.rows[0, 0]:.6g} m, expected index '
                 f'{self._next_index} at {self._last[0] + self._spacing_m:.6g} m '
                 f'(bridging at most {self._max_bridge} samples)'))
+        spacing_m = float(chunk.rows[1, 0] - chunk.rows[0, 0]) if len(chunk.rows) > 1 else (
+            self._spacing_m)
+        if abs(spacing_m - self._spacing_m) > _SPACING_TOLERANCE * abs(self._spacing_m):
+            self._candidate = chunk
+            return CheckedChunk(Verdict.IMPLAUSIBLE, None, reason=(
+                f'sample spacing {spacing_m:.6g} m, the stream\'s is {self._spacing_m:.6g} m '
+                '(a speed change at once)'))
         self._candidate = None
-        bridge = self._bridge(chunk.rows[0], missing)
+        bridge = self._bridge(chunk.rows, missing)
         self.counters.missing_samples += missing
         self.counters.bridged_samples += missing
         samples = np.vstack([bridge, self._flagged(chunk.rows, 0.0)])
@@ -229,6 +244,7 @@ class StreamMonitor:
         self._stream_id = chunk.stream_id
         self._candidate = None
         self._next_index = None
+        self._tail = None
         for part in chunks:
             self._advance(part)
         samples = np.vstack([self._flagged(part.rows, 0.0) for part in chunks])
@@ -243,11 +259,27 @@ class StreamMonitor:
                 chunk.first - self._next_index + 1)
         self._next_index = chunk.first + len(rows)
         self._last = rows[-1].copy()
+        self._tail = np.vstack([self._tail, rows])[-BRIDGE_CONTEXT:] if (
+            self._tail is not None) else rows[-BRIDGE_CONTEXT:].copy()
 
-    def _bridge(self, first: np.ndarray, missing: int) -> np.ndarray:
-        """``missing`` samples on the straight line from the last sample to ``first``."""
+    def _bridge(self, after: np.ndarray, missing: int) -> np.ndarray:
+        """``missing`` samples between the last ones and the rows ``after`` the gap: positions
+        on the straight line, heights of least squared third difference."""
         weights = (np.arange(1, missing + 1) / (missing + 1))[:, None]
-        return self._flagged(self._last + weights * (first - self._last), 1.0)
+        bridge = self._last + weights * (after[0] - self._last)
+        if not missing:
+            return self._flagged(bridge, 1.0)
+        before, after = self._tail, after[:BRIDGE_CONTEXT]
+        count = len(before) + missing + len(after)
+        if count >= 4:
+            third = np.diff(np.eye(count), n=3, axis=0)
+            unknown = np.zeros(count, dtype=bool)
+            unknown[len(before):len(before) + missing] = True
+            known = np.vstack([before[:, 1:], after[:, 1:]])
+            heights, *_ = np.linalg.lstsq(third[:, unknown], -third[:, ~unknown] @ known,
+                                          rcond=None)
+            bridge[:, 1:] = heights
+        return self._flagged(bridge, 1.0)
 
     @staticmethod
     def _flagged(rows: np.ndarray, flag: float) -> np.ndarray:

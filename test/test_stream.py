@@ -36,19 +36,41 @@ def test_in_order_chunks_are_accepted_and_decoded():
     assert monitor.counters.chunks['accepted'] == 2
 
 
-def test_a_short_gap_is_bridged_on_a_straight_line_and_flagged():
+def _quadratic(first, count=10):
+    # a rail of constant curvature, 5e-3 1/m (heights in m over positions in m)
+    positions = SPACING_M * (first + np.arange(count))
+    return 2.5e-3 * (positions - 0.3) ** 2
+
+
+def test_a_short_gap_is_bridged_smoothly_and_flagged():
     monitor = _monitor()
-    monitor.check(*_chunk(0))
-    result = monitor.check(*_chunk(20))                        # 10 samples missing
+    monitor.check(*_chunk(0, left=_quadratic(0)))
+    result = monitor.check(*_chunk(20, left=_quadratic(20)))   # 10 samples missing
     assert result.verdict is Verdict.GAP and not result.new_segment
     assert len(result.samples) == 20
     np.testing.assert_array_equal(result.samples[:10, 3], 1.0)
     np.testing.assert_array_equal(result.samples[10:, 3], 0.0)
     np.testing.assert_allclose(result.samples[:, 0], SPACING_M * np.arange(10, 30))
-    last, first = 1e-4 * np.sin(9 * SPACING_M), 1e-4 * np.sin(20 * SPACING_M)
-    np.testing.assert_allclose(result.samples[:10, 1],
-                               last + (first - last) * np.arange(1, 11) / 11)
+    # the rail of constant curvature goes on through the gap, where a straight line between
+    # the samples either side would leave kinks in its slope (hub acceleration spikes)
+    np.testing.assert_allclose(result.samples[:10, 1], _quadratic(10), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(result.samples[:10, 2], -_quadratic(10), rtol=0, atol=1e-15)
     assert monitor.counters.missing_samples == monitor.counters.bridged_samples == 10
+
+
+def test_a_speed_change_at_once_is_refused_then_a_new_segment():
+    monitor = _monitor()
+    monitor.check(*_chunk(0))
+    labels, sizes, data = _chunk(10)
+    rows = data.reshape(-1, 4).copy()
+    rows[:, 1] = rows[0, 1] + 2 * (rows[:, 1] - rows[0, 1])   # twice the spacing
+    refused = monitor.check(labels, sizes, rows.ravel())
+    assert refused.verdict is Verdict.IMPLAUSIBLE and 'speed change' in refused.reason
+    following = rows.copy()
+    following[:, 0] += 10
+    following[:, 1] += 10 * 2 * SPACING_M
+    moved = monitor.check(labels, sizes, following.ravel())
+    assert moved.verdict is Verdict.RESYNC and moved.new_segment
 
 
 def test_a_long_gap_begins_a_new_segment_once_the_stream_confirms_it():

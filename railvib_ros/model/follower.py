@@ -4,8 +4,12 @@
 simulator on them. A stream is a sequence of *segments* (:mod:`railvib_ros.stream` says when a
 new one begins: a restarted generator, a stream that moved): on each the vehicle starts at
 rest in static equilibrium on the segment's first rail heights, level behind them, so a
-restart never reaches the model as a rail step. Ending a segment first takes its last steps
-on the rail continued past its last sample (flagged ``bridged``); the step index goes on.
+restart never reaches the model as a rail step. A vehicle at rest on a rail in motion (heights
+and slopes that are not 0) would still start with an impact, so such a segment's rail is faded
+in from its first heights, raised-cosine over ``segment_fade_in_s`` (vehicle.yaml), as the
+generator fades its profile in from 0 at its start; those steps are flagged ``bridged``. Ending
+a segment first takes its last steps on the rail continued past its last sample (flagged
+``bridged``); the step index goes on.
 """
 from __future__ import annotations
 
@@ -48,6 +52,10 @@ class TrackFollower:
         self._buffer: WheelInputBuffer | None = None
         self._segment = -1
         self._starting = False
+        settings = simulator.settings
+        self._fade_steps = int(round(settings.segment_fade_in_s / settings.output_step_s))
+        self._fade_step = self._fade_steps     # steps of the current fade done
+        self._fade_from = np.zeros(2)          # left, right height the fade starts from (m)
         self._flags: collections.deque = collections.deque()   # (bridged, starved) per push
 
     @property
@@ -77,7 +85,17 @@ class TrackFollower:
             self._segment += 1
             self._buffer = WheelInputBuffer(trailing_m=self._trailing_m, rail=self._rail)
             self._starting = True
+            self._fade_from = np.array([samples[0][1], samples[0][2]], dtype=float)
+            # a stream starting at rest (the generator's fade-in from height 0) needs none
+            self._fade_step = 0 if np.any(self._fade_from) else self._fade_steps
         buffer = self._buffer
+        fading = self._fade_step < self._fade_steps
+        if fading:
+            self._fade_step += 1
+            weight = 0.5 - 0.5 * np.cos(np.pi * self._fade_step / self._fade_steps)
+            left, right = self._fade_from
+            samples = [(row[0], left + weight * (row[1] - left),
+                        right + weight * (row[2] - right), 1.0) for row in samples]
         for row in samples:
             buffer.push(row[0], row[1], row[2])
         heights = np.array([buffer.heights_at(row[0]) for row in samples])

@@ -81,6 +81,7 @@ class SimulationSettings:
     rail_reconstruction: Reconstruction
     hertz_tolerance_n: float
     elastic_layer_ramp_stage_s: float
+    segment_fade_in_s: float
     absurd_static_deflection_m: float
 
     @property
@@ -106,5 +107,6 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'rail_reconstruction': Field(str, one_of(*(r.value for r in Reconstruction))),
     'hertz_tolerance_n': Field(float, positive),
     'elastic_layer_ramp_stage_s': Field(float, in_range(1e-4, 1.0)),
+    'segment_fade_in_s': Field(float, in_range(0.0, 10.0)),
     'absurd_static_deflection_m': Field(float, positive),
 }

@@ -129,6 +129,7 @@ def _settings(values: object, source: str) -> SimulationSettings:
         rail_reconstruction=Reconstruction(raw['rail_reconstruction']),
         hertz_tolerance_n=raw['hertz_tolerance_n'],
         elastic_layer_ramp_stage_s=raw['elastic_layer_ramp_stage_s'],
+        segment_fade_in_s=raw['segment_fade_in_s'],
         absurd_static_deflection_m=raw['absurd_static_deflection_m'])
 
 

@@ -2,8 +2,10 @@
 
 Every console script of the package is ``def main() -> int: return run_node(MyNode)``. The
 wrapper gives all nodes the same behaviour: SIGINT or SIGTERM → clean shutdown and exit code 0
-without a traceback; a :class:`~railvib_ros.errors.ConfigError` (or an rclpy parameter error)
-while the node is built → one line on stderr and exit code 2.
+without a traceback; a :class:`~railvib_ros.errors.ConfigError` (or an rclpy parameter error, a
+missing or unparsable ``--params-file``) while the node is built → one line on stderr and exit
+code 2; a worker thread that fails (:func:`run_until_shutdown`) → a fatal log line with the
+error, the node shuts down, exit code 1.
 """
 from __future__ import annotations
 
@@ -11,10 +13,12 @@ import enum
 import signal
 import sys
 import time
+import traceback
 import weakref
 from typing import Callable, Protocol, runtime_checkable
 
 import rclpy
+import yaml
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -22,9 +26,10 @@ from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from railvib_ros.errors import RailvibError
+from railvib_ros.errors import ConfigError, RailvibError
 
 EXIT_OK = 0
+EXIT_WORKER_FAILED = 1
 EXIT_CONFIG_ERROR = 2
 
 STREAM_QOS = QoSProfile(
@@ -117,8 +122,12 @@ def run_node(
     # only be taken by the main thread, after unblocking.
     stop_signals = {signal.SIGINT, signal.SIGTERM}
     signal.pthread_sigmask(signal.SIG_BLOCK, stop_signals)
-    rclpy.init(args=argv)
     try:
+        check_params_files(argv)
+        try:
+            rclpy.init(args=argv)
+        except RuntimeError as exc:  # rcl's RCLError: arguments it cannot use
+            raise ConfigError(_one_line(exc).split(', at ')[0]) from None
         node = node_factory()
     except (RailvibError, ParameterException) as exc:
         print(f'{program}: error: {_one_line(exc)}', file=sys.stderr)
@@ -141,7 +150,32 @@ def run_node(
     executor.shutdown(timeout_sec=1.0)
     node.destroy_node()
     rclpy.try_shutdown()
-    return EXIT_OK
+    return EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK
+
+
+def check_params_files(argv: list[str]) -> None:
+    """Refuse a ``--params-file`` that is missing or not YAML, before rcl reads it.
+
+    Raises:
+        ConfigError: naming the file and what is wrong with it.
+    """
+    for flag, path in zip(argv, argv[1:]):
+        if flag != '--params-file':
+            continue
+        try:
+            with open(path, encoding='utf-8') as stream:
+                document = yaml.safe_load(stream)
+        except OSError as exc:
+            raise ConfigError(f'--params-file {path}: {exc.strerror}') from None
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, 'problem_mark', None)
+            where = f' (line {mark.line + 1})' if mark else ''
+            raise ConfigError(f'--params-file {path}: not YAML{where}: '
+                              f'{getattr(exc, "problem", exc)}') from None
+        if not isinstance(document, dict) or not all(
+                isinstance(section, dict) for section in document.values()):
+            raise ConfigError(f'--params-file {path}: expected a mapping of node names to '
+                              '"ros__parameters:" mappings')
 
 
 def _one_line(exc: BaseException) -> str:
@@ -201,14 +235,26 @@ def throttled_warning(node: Node, message: str, *, period_s: float = 1.0) -> boo
     return throttle.warning(f'{caller.f_code.co_filename}:{caller.f_lineno}', message)
 
 
+_FAILED_NODES: weakref.WeakSet[Node] = weakref.WeakSet()
+
+
 def run_until_shutdown(node: Node, body: Callable[[], None]) -> None:
     """Run a node's worker-thread ``body``; an error raised because SIGINT/SIGTERM shut the
-    context down meanwhile (publish or graph query on a dead context) ends it quietly."""
+    context down meanwhile (publish or graph query on a dead context) ends it quietly.
+
+    Any other error is fatal: a node whose worker died must not stay up looking alive. It is
+    logged (fatal, with the traceback on stderr), the context is shut down, and
+    :func:`run_node` returns 1.
+    """
     try:
         body()
-    except Exception:  # noqa: BLE001 - rclpy raises RCLError (not exported) on a dead context
-        if node.context.ok():
-            raise
+    except Exception as exc:  # noqa: BLE001 - rclpy raises RCLError (not exported) when dead
+        if not node.context.ok():
+            return
+        _FAILED_NODES.add(node)
+        traceback.print_exc()
+        node.get_logger().fatal(f'worker thread failed, shutting down: {_one_line(exc)}')
+        node.context.try_shutdown()
 
 
 def log_at_exit(node: Node, message: str) -> None:

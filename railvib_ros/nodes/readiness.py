@@ -25,7 +25,9 @@ READY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 """Latched: a late subscriber gets each live node's last report; a dead node's goes with it."""
 
 REPORT_PERIOD_S = 0.05
-"""How often (s) a node re-checks its matches (it publishes only on a change)."""
+"""How often (s) a node re-checks its matches; it publishes on a change, and at least every
+:data:`REPEAT_S` (the latched report reaches late joiners; the repeat is for a lost one)."""
+REPEAT_S = 1.0
 
 _INFRASTRUCTURE_TOPICS = frozenset({'/rosout', '/parameter_events', graph.READY_TOPIC})
 
@@ -59,13 +61,16 @@ class ReadinessReporter:
         self._node = node
         self._publisher = node.create_publisher(String, graph.READY_TOPIC, READY_QOS)
         self._last = ''
+        self._unchanged = 0
         self.timer = node.create_timer(REPORT_PERIOD_S, self._report)
 
     def _report(self) -> None:
         text = own_report(self._node).encode()
-        if text != self._last:
+        self._unchanged += 1
+        if text != self._last or self._unchanged * REPORT_PERIOD_S >= REPEAT_S:
             self._publisher.publish(String(data=text))
             self._last = text
+            self._unchanged = 0
 
 
 class ReadinessGate:
@@ -102,10 +107,9 @@ class ReadinessGate:
         if not self.waited_for:
             return []
         node, topic = self._node, self._publisher.topic_name
-        alive = {endpoint_name(namespace, name)
-                 for name, namespace in node.get_node_names_and_namespaces()}
-        with self._lock:  # a node that died since its report is not ready
-            reports = {name: r for name, r in self._reports.items() if name in alive}
+        # a node that died since its report no longer matches the stream: missing_links sees it
+        with self._lock:
+            reports = dict(self._reports)
         topics = {t for report in reports.values() for t in report.publishing}
         return missing_links(
             streamer=node.get_fully_qualified_name(), stream_topic=topic,

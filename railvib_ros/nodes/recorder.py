@@ -2,7 +2,8 @@
 
 Subscriptions are ``raw=True``: the CDR bytes go straight to :class:`rosbags.rosbag2.Writer`
 without deserialisation, stamped with the node clock at reception (wall time, or ``/clock`` with
-``use_sim_time``). Message definitions come from the rosbags ``ROS2_KILTED`` type store, so
+``use_sim_time``; a message that arrives before the first ``/clock`` is stamped 0, counted and
+warned about). Message definitions come from the rosbags ``ROS2_KILTED`` type store, so
 ``rosbags.highlevel.AnyReader`` and ``mcap-ros2-support`` can decode the bag. SIGINT/SIGTERM
 closes the bag (index and ``metadata.yaml`` written) and logs the per-topic message counts.
 The bag is written crash-safe (:class:`railvib_ros.recording.CrashSafeWriter`): every
@@ -33,7 +34,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
-from railvib_ros.nodes.common import STREAM_QOS, ExecutorKind, log_at_exit, run_node
+from railvib_ros.nodes.common import (
+    ExecutorKind, log_at_exit, run_node, STREAM_QOS, throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 from railvib_ros.nodes.readiness import ReadinessReporter
@@ -98,6 +100,7 @@ class BagRecorder(Node):
         classes = {topic: message_class(graph.TOPIC_TYPES[topic]) for topic in wanted}
         path = Path(bag_path or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.gmtime()))
         self.bag_path = path
+        self.unclocked_messages = 0
         try:
             self._writer = CrashSafeWriter(path, storage)
         except (WriterError, OSError) as exc:  # exists already, or cannot be created
@@ -120,7 +123,13 @@ class BagRecorder(Node):
         now = self.get_clock().now
 
         def on_message(data: bytes) -> None:
-            write(connection, now().nanoseconds, data)
+            stamp_ns = now().nanoseconds
+            if not stamp_ns:  # use_sim_time, and no /clock yet (wall time is never 0)
+                self.unclocked_messages += 1
+                throttled_warning(self, f'{self.unclocked_messages} message(s) stamped 0: '
+                                  'use_sim_time is set and no /clock has arrived (start the '
+                                  'simulator with publish_clock:=true)')
+            write(connection, stamp_ns, data)
 
         return on_message
 
@@ -130,6 +139,8 @@ class BagRecorder(Node):
         counts = self._writer.counts
         total = sum(counts.values())
         detail = ', '.join(f'{topic}={count}' for topic, count in counts.items())
+        if self.unclocked_messages:
+            detail += f'; {self.unclocked_messages} stamped 0 (no /clock)'
         log_at_exit(self, f'closed {self.bag_path}: {total} messages ({detail})')
 
 

@@ -144,6 +144,8 @@ class TrackIrregularityNode(Node):
         while (missing := self._gate.missing()) and not self._stop.wait(0.01):
             if time.monotonic() - waited > WAIT_REPORT_S:
                 throttled_warning(self, f'waiting for: {"; ".join(missing)}', period_s=5.0)
+        if self._stop.is_set():
+            return
         if self._gate.waited_for:
             self.get_logger().info(f'{", ".join(self._gate.waited_for)} ready: streaming')
         started = time.perf_counter()

@@ -41,6 +41,7 @@ from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, ParameterSpec,
     refuse_unknown_parameters)
 from railvib_ros.nodes.readiness import ReadinessReporter
+from railvib_ros.transient import TransientWatch
 from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 from railvib_ros.stream import StreamMonitor, Verdict
 
@@ -101,6 +102,7 @@ class LoopCounters:
     skipped_steps: int = 0
     dropped_samples: int = 0
     stiffness_changes: int = 0
+    change_transients: int = 0
     lateness_s: collections.deque = dataclasses.field(
         default_factory=lambda: collections.deque(maxlen=20000))
 
@@ -138,6 +140,7 @@ class VehicleSimulatorNode(Node):
         self._samples_per_step = per_step
         self._step_s = settings.output_step_s
         self._max_catch_up_s = values['max_catch_up_s']
+        self._transients = TransientWatch(step_s=settings.output_step_s)
         self._follower = TrackFollower(self._simulator, trailing_distances_m(params))
         # tells this run's records from a restarted or a second simulator's (exact in a double)
         self._run_id = random.getrandbits(52)
@@ -241,9 +244,10 @@ class VehicleSimulatorNode(Node):
             # compile here, on the executor thread: the stepping thread only applies it
             target = self._target_params = self._target_params.with_elastic_layer(
                 stiffness_n_per_m=values.get(STIFFNESS), damping_n_s_per_m=values.get(DAMPING))
-            self._plans.put(self._simulator.plan_elastic_layer(
+            self._plans.put((self._simulator.plan_elastic_layer(
                 stiffness_n_per_m=target.elastic_layer_stiffness_n_per_m,
-                damping_n_s_per_m=target.elastic_layer_damping_n_s_per_m, ramp_s=self._ramp_s))
+                damping_n_s_per_m=target.elastic_layer_damping_n_s_per_m, ramp_s=self._ramp_s),
+                self._ramp_s))
 
     # -- stepping ------------------------------------------------------------------------
 
@@ -323,7 +327,9 @@ class VehicleSimulatorNode(Node):
 
     def _step(self, samples: list, *, waited: bool) -> None:
         while not self._plans.empty():
-            self._simulator.apply(self._plans.get())
+            plan, ramp_s = self._plans.get()
+            self._simulator.apply(plan)
+            self._transients.change(ramp_s)
             self._counters.stiffness_changes += 1
         # a sample row: position, left, right, bridged flag, begins-a-segment flag (stream.py);
         # a segment begins with an output step (_on_chunk aligns it)
@@ -343,6 +349,14 @@ class VehicleSimulatorNode(Node):
                       bridged=step.bridged, run_id=self._run_id)
         # the record array is the message's data buffer (filled in place above)
         self._step_publisher.publish(self._step_message)
+        transient = self._transients.observe(float(np.abs(result.hub_acceleration_m_per_s2).max()))
+        if transient is not None:
+            self._counters.change_transients += 1
+            self.get_logger().warning(
+                f'the live elastic-layer change to Ks3 {params.elastic_layer_stiffness_n_per_m:g} '
+                f'N/m gave a transient: peak hub acceleration {transient.peak_m_per_s2:.4g} '
+                f'm/s², {transient.ratio:.3g} x the {transient.reference_m_per_s2:.4g} m/s² '
+                f'before it; a longer {RAMP} (now {self._ramp_s:g} s) makes it smaller')
         # every stamped message holds this one Time object: set it once per step
         self._stamp.sec, self._stamp.nanosec = divmod(step.step_index * self._step_ns,
                                                       1_000_000_000)
@@ -369,6 +383,7 @@ class VehicleSimulatorNode(Node):
             'overruns': counters.overruns,
             'skipped_steps': counters.skipped_steps, 'dropped_samples': counters.dropped_samples,
             'stiffness_changes': counters.stiffness_changes,
+            'change_transients': counters.change_transients,
             'elastic_layer_stiffness_n_per_m':
                 self._simulator.params.elastic_layer_stiffness_n_per_m,
             'lateness_p50_s': float(np.percentile(lateness, 50)),

@@ -1,0 +1,192 @@
+"""The bad-input corpus: every stream fault users met, through the simulator's whole input path.
+
+Each case corrupts the default stream (default vehicle and track presets, the node's chunks of
+10 samples) the way a fault does and feeds it, chunk by chunk, through what the simulator node
+runs on each message — :class:`railvib_ros.stream.StreamMonitor`, then
+:class:`railvib_ros.model.follower.TrackFollower` on the model. Every case asserts the verdict
+(the refusal or the handling), the counters, and outputs that are finite and physically
+bounded: no hub acceleration beyond 1.1 times the largest of the same run without the fault
+(the criterion of the fault issue). The node over DDS is covered by the graph tests
+(test/nodes/test_vehicle_simulator.py, test/nodes/test_faults.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from railvib_ros.model.follower import TrackFollower
+from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_inputs import trailing_distances_m
+from railvib_ros.nodes.parameters import node_defaults
+from railvib_ros.stream import chunk_layout, encode_chunk, StreamMonitor
+from railvib_ros.track.presets import load_track_config
+from railvib_ros.track.synthesis import RailProfileSynthesizer
+
+CHUNK, CHUNKS = 10, 300     # 3 s of the default 1 kHz stream
+FAULT_AT = 150              # chunk where the fault strikes (1.5 s: the vehicle has settled)
+RATE_HZ = 1000.0
+BOUND = 1.1                 # max |hub acceleration| relative to the unfaulted run
+
+
+@dataclass
+class Chunk:
+    """One message: layout labels and sizes, and the data."""
+
+    labels: list[str]
+    sizes: list[int]
+    data: np.ndarray
+
+
+def _stream(stream_id: str = 'a', start_m: float = 0.0, seed: int | None = None,
+            count: int = CHUNKS, rate_hz: float = RATE_HZ) -> list[Chunk]:
+    """The generator's chunks (its synthesis, layout and identity)."""
+    synthesizer = RailProfileSynthesizer.from_preset(load_track_config().preset(None),
+                                                     seed=seed, fade_in_start_m=start_m)
+    samples = synthesizer.stream(start_m=start_m)
+    chunks = []
+    for _ in range(count):
+        first, positions, left, right = samples.next_chunk(CHUNK)
+        layout = chunk_layout(CHUNK, stream_id=stream_id, rate_hz=rate_hz)
+        chunks.append(Chunk([d[0] for d in layout], [d[1] for d in layout],
+                            encode_chunk(first, positions, left, right)))
+    return chunks
+
+
+@dataclass
+class Run:
+    accel: np.ndarray          # (steps, 8) m/s²
+    force: np.ndarray          # (steps, 8) N
+    step_index: np.ndarray
+    segment: np.ndarray
+    bridged: np.ndarray
+    chunks: dict[str, int]
+    bridged_samples: int
+
+
+def _run(chunks: list[Chunk]) -> Run:
+    """The simulator node's input path on ``chunks`` (one sample per output step)."""
+    config = load_vehicle_config()
+    params = config.preset()
+    simulator = VehicleSimulator(params=params, settings=config.simulation)
+    follower = TrackFollower(simulator, trailing_distances_m(params))
+    bridge_s = node_defaults('vehicle_simulator')['max_bridge_s']
+    monitor = StreamMonitor(rate_hz=RATE_HZ, max_bridge_samples=int(round(bridge_s * RATE_HZ)))
+    steps = []
+    for chunk in chunks:
+        checked = monitor.check(chunk.labels, chunk.sizes, chunk.data)
+        if checked.samples is None:
+            continue
+        for row, sample in enumerate(checked.samples):
+            steps += follower.push([sample], new_segment=checked.new_segment and row == 0)
+    return Run(accel=np.array([s.result.hub_acceleration_m_per_s2 for s in steps]),
+               force=np.array([s.result.contact_force_n for s in steps]),
+               step_index=np.array([s.step_index for s in steps]),
+               segment=np.array([s.segment for s in steps]),
+               bridged=np.array([s.bridged for s in steps]),
+               chunks={k: v for k, v in monitor.counters.chunks.items() if v},
+               bridged_samples=monitor.counters.bridged_samples)
+
+
+@pytest.fixture(scope='module')
+def clean() -> Run:
+    return _run(_stream())
+
+
+def _bounded(run: Run, clean: Run) -> None:
+    assert np.all(np.isfinite(run.accel)) and np.all(np.isfinite(run.force))
+    peak, clean_peak = np.abs(run.accel).max(), np.abs(clean.accel).max()
+    assert peak <= BOUND * clean_peak, (peak, clean_peak)
+    np.testing.assert_array_equal(run.step_index, np.arange(1, run.step_index.size + 1))
+
+
+def _restarted_generator() -> list[Chunk]:
+    # kill -9 and restart: a new identity, index 0 at position 0 again
+    return _stream()[:FAULT_AT] + _stream(stream_id='b', seed=11)
+
+
+def _with(chunks: list[Chunk], at: int, *replacement: Chunk) -> list[Chunk]:
+    return chunks[:at] + list(replacement) + chunks[at + 1:]
+
+
+def _edited(chunk: Chunk, *, labels=None, sizes=None, data=None) -> Chunk:
+    return Chunk(labels or list(chunk.labels), sizes or list(chunk.sizes),
+                 chunk.data.copy() if data is None else data)
+
+
+def _shifted(chunk: Chunk, *, index: float = 0.0, position_m: float = 0.0) -> Chunk:
+    data = chunk.data.reshape(-1, 4).copy()
+    data[:, 0] += index
+    data[:, 1] += position_m
+    return _edited(chunk, data=data.ravel())
+
+
+def _respaced(chunks: list[Chunk], factor: float) -> list[Chunk]:
+    """The chunks with the positions after the first one's start ``factor`` times as far apart
+    (the vehicle sped up at once: the same rail heights at other positions)."""
+    start = chunks[0].data[1]
+    out = []
+    for chunk in chunks:
+        data = chunk.data.reshape(-1, 4).copy()
+        data[:, 1] = start + factor * (data[:, 1] - start)
+        out.append(_edited(chunk, data=data.ravel()))
+    return out
+
+
+def _non_finite(chunk: Chunk, value: float) -> Chunk:
+    data = chunk.data.copy()
+    data[6] = value
+    return _edited(chunk, data=data)
+
+
+CLEAN = _stream()
+CASES = {
+    # name: (chunks, expected non-zero verdict counts besides 'accepted', segments, bridged)
+    'generator restarted': (_restarted_generator(), {'restart': 1}, 2, 0),
+    'one chunk lost': (CLEAN[:FAULT_AT] + CLEAN[FAULT_AT + 1:], {'gap': 1}, 1, CHUNK),
+    'five chunks lost (the bridge limit)': (CLEAN[:FAULT_AT] + CLEAN[FAULT_AT + 5:],
+                                            {'gap': 1}, 1, 5 * CHUNK),
+    'joined a running stream': (CLEAN[FAULT_AT:], {}, 1, 0),
+    'speed doubled at once': (CLEAN[:FAULT_AT] + _respaced(CLEAN[FAULT_AT:], 2.0),
+                              {'implausible': 1, 'resync': 1}, 2, 0),
+    'a long gap (1 s)': (CLEAN[:FAULT_AT] + CLEAN[FAULT_AT + 100:],
+                         {'implausible': 1, 'resync': 1}, 2, 0),
+    'chunk repeated': (CLEAN[:FAULT_AT + 1] + CLEAN[FAULT_AT:], {'stale': 1}, 1, 0),
+    'two chunks swapped': (CLEAN[:FAULT_AT] + [CLEAN[FAULT_AT + 1], CLEAN[FAULT_AT]]
+                           + CLEAN[FAULT_AT + 2:], {'gap': 1, 'stale': 1}, 1, CHUNK),
+    'stray index-0 chunk of the stream': (_with(CLEAN, FAULT_AT, CLEAN[0]),
+                                          {'stale': 1, 'gap': 1}, 1, CHUNK),
+    'one chunk at index +1e6': (_with(CLEAN, FAULT_AT, _shifted(CLEAN[FAULT_AT], index=1e6)),
+                                {'implausible': 1, 'gap': 1}, 1, CHUNK),
+    'one chunk at +1e6 m': (_with(CLEAN, FAULT_AT, _shifted(CLEAN[FAULT_AT], position_m=1e6)),
+                            {'implausible': 1, 'gap': 1}, 1, CHUNK),
+    'stream at 2 kHz': (CLEAN[:FAULT_AT] + _stream(stream_id='c', rate_hz=2000.0)[:20],
+                        {'rate_mismatch': 20}, 1, 0),
+    'NaN height': (_with(CLEAN, FAULT_AT, _non_finite(CLEAN[FAULT_AT], float('nan'))),
+                   {'non_finite': 1, 'gap': 1}, 1, CHUNK),
+    'infinite height': (_with(CLEAN, FAULT_AT, _non_finite(CLEAN[FAULT_AT], float('inf'))),
+                        {'non_finite': 1, 'gap': 1}, 1, CHUNK),
+    'wrong field label': (_with(CLEAN, FAULT_AT, _edited(CLEAN[FAULT_AT], labels=[
+        CLEAN[0].labels[0], 'index,left_m,right_m,position_m'])), {'malformed': 1, 'gap': 1},
+        1, CHUNK),
+    'size disagrees with data': (_with(CLEAN, FAULT_AT, _edited(CLEAN[FAULT_AT], sizes=[
+        CHUNK + 1, 4])), {'malformed': 1, 'gap': 1}, 1, CHUNK),
+    'data cut short': (_with(CLEAN, FAULT_AT, _edited(CLEAN[FAULT_AT], data=CLEAN[
+        FAULT_AT].data[:-3])), {'malformed': 1, 'gap': 1}, 1, CHUNK),
+    'empty message': (_with(CLEAN, FAULT_AT, Chunk([], [], np.zeros(0))),
+                      {'malformed': 1, 'gap': 1}, 1, CHUNK),
+}
+
+
+@pytest.mark.parametrize('name', list(CASES))
+def test_fault_is_refused_or_handled_and_outputs_stay_physical(name, clean):
+    chunks, verdicts, segments, bridged = CASES[name]
+    run = _run(chunks)
+    got = {k: v for k, v in run.chunks.items() if k != 'accepted'}
+    assert got == verdicts
+    assert run.segment.max() + 1 == segments
+    assert run.bridged_samples == bridged
+    assert run.bridged.sum() >= bridged  # the bridged samples' steps are flagged
+    _bounded(run, clean)
