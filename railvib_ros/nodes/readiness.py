@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 from typing import Iterable
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
@@ -62,7 +63,9 @@ class ReadinessReporter:
         self._publisher = node.create_publisher(String, graph.READY_TOPIC, READY_QOS)
         self._last = ''
         self._unchanged = 0
-        self.timer = node.create_timer(REPORT_PERIOD_S, self._report)
+        # steady: with use_sim_time the ROS clock may wait on the /clock this node publishes
+        self.timer = node.create_timer(REPORT_PERIOD_S, self._report,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _report(self) -> None:
         text = own_report(self._node).encode()
