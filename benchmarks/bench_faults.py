@@ -10,9 +10,11 @@ graph runs to the end of the stream, is stopped with SIGINT and the bag is repai
 (``bag_repair``; a complete bag is left as it is) and read.
 
 Per case: the steps in the bag, the steps lost (stream samples recorded but never simulated:
-samples − steps − the reconstruction's look-ahead per segment), for the recorder kill the
-share of the steps the simulator had published before the kill that the repaired bag holds,
-the largest |hub acceleration| in the 2 s after the fault (bag receive time) against the
+samples − steps − the reconstruction's look-ahead at the end of each simulator run), for the
+recorder kill the share of the steps the simulator had published before the kill (the last a
+probe node had received) that the repaired bag holds,
+the largest |hub acceleration| in the 2 s from the first step recorded after the fault (bag
+receive time; none after a recorder kill) against the
 largest of the run without a fault, and how the bag marks the fault (stream segments,
 simulator runs, bridged steps). Results: the README's fault table.
 
@@ -22,9 +24,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import signal
 import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -45,7 +47,43 @@ CASES = ('none', TRACK, SIM, RECORDER)
 RESTART_AFTER_S = 0.5
 WINDOW_S = 2.0
 LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
-FINAL_STEPS = re.compile(r'final status: \{"steps": (\d+)')
+SETTLE_S = 5.0
+"""After a restart, the graph runs at least this long (s) before the end of the stream is
+looked for (a new node takes 1-3 s to start)."""
+
+
+class StepProbe:
+    """An rclpy node of this process keeping the index of the last step record it received."""
+
+    def __init__(self, context: Any) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from std_msgs.msg import Float64MultiArray
+
+        from railvib_ros.nodes.common import STREAM_QOS
+
+        self.last_step = 0
+        self._node = rclpy.create_node('bench_faults_probe', context=context)
+        self._node.create_subscription(Float64MultiArray, graph.STEP_TOPIC, self._on_step,
+                                       STREAM_QOS)
+        self._executor = SingleThreadedExecutor(context=context)
+        self._executor.add_node(self._node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _on_step(self, message: Any) -> None:
+        self.last_step = int(message.data[1])
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self._executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        """Stop spinning and destroy the node."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self._node.destroy_node()
 
 
 def recorded_steps(bag: Path) -> int:
@@ -73,6 +111,7 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
     track = {'duration_s': seconds, 'wait_for_nodes': [SIM, RECORDER]}
     simulated_before_kill = None
     with GraphRunner(log_dir=work / f'logs_{fault}') as runner:
+        probe = StepProbe(runner.client_context())
         runner.start(RECORDER, parameters={'bag_path': str(bag)})
         runner.start(SIM)
         runner.start(TRACK, parameters=track)
@@ -81,27 +120,28 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
         if fault != 'none':
             node = runner.nodes.pop(fault)
             os.kill(node.process.pid, signal.SIGKILL)
+            # the simulator's last step the probe had (an upper bound of what reached the
+            # recorder, which lags the probe a little)
+            simulated_before_kill = probe.last_step
             node.process.wait()
             if fault == RECORDER:
-                # what the simulator had published by the kill: its count when it stops right
-                # after it (a few steps more: the share below is a lower bound)
                 runner.stop()
-                steps = FINAL_STEPS.search(runner.nodes[SIM].stderr())
-                simulated_before_kill = int(steps.group(1)) if steps else None
             else:
                 time.sleep(RESTART_AFTER_S)
                 runner.start(fault, parameters=track if fault == TRACK else None)
         if fault != RECORDER:
             last = {'steps': -1, 'at': time.monotonic()}
+            earliest = time.monotonic() + SETTLE_S
 
-            def settled() -> bool:  # no new step for 2 s: the stream has ended
+            def settled() -> bool:  # no new step for 2.5 s: the stream has ended
                 steps = recorded_steps(bag)
                 if steps != last['steps']:
                     last.update(steps=steps, at=time.monotonic())
-                return time.monotonic() - last['at'] > 2.5
+                return time.monotonic() > earliest and time.monotonic() - last['at'] > 2.5
 
             wait_for(settled, 60.0 + 2 * seconds)
             runner.stop()
+        probe.close()
     report = repair_bag(bag)
     rows, stamps, samples = [], [], 0
     with AnyReader([bag]) as reader:
@@ -118,11 +158,20 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
     segments = sum(len(np.unique(records.segment[records.run_id == run]))
                    for run in np.unique(records.run_id))
     peak = np.abs(records.hub_acceleration_m_per_s2).max(axis=1)
-    after = (stamps_ns >= fault_ns) & (stamps_ns < fault_ns + WINDOW_S * 1e9)
+    # the window opens with the first step recorded after the fault (a restarted simulator
+    # takes a few seconds to start)
+    later = stamps_ns[stamps_ns >= fault_ns]
+    opens_ns = later.min() if later.size else fault_ns
+    after = (stamps_ns >= opens_ns) & (stamps_ns < opens_ns + WINDOW_S * 1e9)
+    steps = records.step_index.size
     return {
-        'fault': fault, 'steps': records.step_index.size, 'samples': samples,
-        'lost': samples - records.step_index.size - LOOKAHEAD * segments,
-        'repaired': report.repaired, 'simulated_before_kill': simulated_before_kill,
+        'fault': fault, 'steps': steps, 'samples': samples,
+        # a segment that a new one follows ends with its look-ahead steps continued; the last
+        # of each run ends the stream and its look-ahead samples end no step
+        'lost': (simulated_before_kill - steps if fault == RECORDER
+                 else samples - steps - LOOKAHEAD * runs),
+        'repaired': report.repaired,
+        'simulated_before_kill': simulated_before_kill if fault == RECORDER else None,
         'peak_after_m_per_s2': float(peak[after].max()) if after.any() else float('nan'),
         'peak_m_per_s2': float(peak.max()), 'runs': runs, 'segments': segments,
         'bridged': int(records.bridged.sum())}
@@ -141,7 +190,7 @@ def main() -> int:
     reference = results[0]['peak_m_per_s2']
     print(f'{arguments.seconds:g} s of track, fault at {arguments.fault_s:g} s; largest |hub '
           f'acceleration| of the run without a fault {reference:.3g} m/s²\n')
-    print('| kill -9 of | steps in bag | steps lost | readable after repair | max |a_hub| '
+    print('| kill -9 of | steps in bag | steps lost | readable after repair | max \\|a_hub\\| '
           '2 s after (× no-fault max) | marked as |')
     print('|---|---|---|---|---|---|')
     for result in results:
@@ -150,9 +199,10 @@ def main() -> int:
             'published before the kill' if result['simulated_before_kill'] else '')
         marked = (f'{result["runs"]} simulator run(s), {result["segments"]} segment(s), '
                   f'{result["bridged"]} bridged step(s)')
+        peak = result['peak_after_m_per_s2']
+        after = 'not recorded' if np.isnan(peak) else f'{peak:.3g} m/s² ({peak / reference:.2f})'
         print(f'| {result["fault"]} | {result["steps"]} | {result["lost"]} | {readable} | '
-              f'{result["peak_after_m_per_s2"]:.3g} m/s² '
-              f'({result["peak_after_m_per_s2"] / reference:.2f}) | {marked} |')
+              f'{after} | {marked} |')
     return 0
 
 
