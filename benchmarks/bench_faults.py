@@ -108,12 +108,13 @@ def wait_for(condition: Any, timeout_s: float) -> None:
 def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str, Any]:
     """One run with ``fault`` ('none' or the node killed); the bag's figures."""
     bag = work / f'bag_{fault}'
-    track = {'duration_s': seconds, 'wait_for_nodes': [SIM, RECORDER]}
+    full_run = graph.FULL_RUN_PARAMETERS
+    track = {'duration_s': seconds, **full_run[TRACK]}
     simulated_before_kill = None
     with GraphRunner(log_dir=work / f'logs_{fault}') as runner:
         probe = StepProbe(runner.client_context())
         runner.start(RECORDER, parameters={'bag_path': str(bag)})
-        runner.start(SIM)
+        runner.start(SIM, parameters=full_run[SIM])
         runner.start(TRACK, parameters=track)
         wait_for(lambda: recorded_steps(bag) >= fault_s * 1000, 60.0 + fault_s)
         fault_ns = time.time_ns()
@@ -128,7 +129,7 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
                 runner.stop()
             else:
                 time.sleep(RESTART_AFTER_S)
-                runner.start(fault, parameters=track if fault == TRACK else None)
+                runner.start(fault, parameters=track if fault == TRACK else full_run[SIM])
         if fault != RECORDER:
             last = {'steps': -1, 'at': time.monotonic()}
             earliest = time.monotonic() + SETTLE_S

@@ -227,11 +227,12 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
         probe.start()
         procs = {graph.RECORDER_NODE: runner.start(graph.RECORDER_NODE, parameters={
             'bag_path': str(bag), 'record_typed_topics': case.record_typed})}
+        full_run = graph.FULL_RUN_PARAMETERS
         procs[graph.SIMULATOR_NODE] = runner.start(graph.SIMULATOR_NODE, parameters={
-            'pacing': case.pacing, 'publish_per_wheel': True})
+            'pacing': case.pacing, 'publish_per_wheel': True, **full_run[graph.SIMULATOR_NODE]})
         procs[graph.TRACK_NODE] = runner.start(graph.TRACK_NODE, parameters={
             'duration_s': case.track_s, 'rate_scale': case.rate_scale,
-            'wait_for_nodes': [graph.SIMULATOR_NODE, graph.RECORDER_NODE]})
+            **full_run[graph.TRACK_NODE]})
         sampler = CpuSampler(pids={name: p.process.pid for name, p in procs.items()})
         sampler.start()
         if not wait_for(lambda: probe.steps() > 0, CONNECT_TIMEOUT_S):

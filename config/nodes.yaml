@@ -44,6 +44,8 @@ vehicle_simulator:
     publish_per_wheel: true       # the 16 typed AccelStamped/WrenchStamped topics
     publish_clock: false          # publish simulation time on /clock
     max_bridge_s: 0.05            # gaps up to this (s of samples) bridged; longer: new segment
+    wait_for_nodes: []            # first step once these are matched with the outputs both
+                                  # ways; a full run (launch, demo) names bag_recorder
     max_queue_s: 10.0             # input waiting longer than this is dropped (s)
     max_catch_up_s: 1.0           # realtime: skip (and count) steps beyond this lateness (s)
     status_period_s: 1.0          # status message period (s, wall clock)

@@ -16,8 +16,11 @@ from railvib_ros import graph
 def generate_launch_description() -> LaunchDescription:
     """Return one Node action per graph node, all reading ``config/nodes.yaml``."""
     params = str(graph.parameters_file())
+    # the recorder runs too: the stream and the simulator wait for it
+    full_run = graph.FULL_RUN_PARAMETERS
     return LaunchDescription([
         Node(package=graph.PACKAGE_NAME, executable=spec.executable, name=spec.name,
-             parameters=[params], output='screen')
+             parameters=[params] + ([full_run[spec.name]] if spec.name in full_run else []),
+             output='screen')
         for spec in graph.NODES.values()
     ])

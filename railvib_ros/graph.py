@@ -104,7 +104,15 @@ NODES: dict[str, NodeSpec] = {
                  module='railvib_ros.nodes.recorder'),
     )
 }
-"""The graph's nodes by name. Start order for a full run: recorder, track, simulator."""
+"""The graph's nodes by name. They may start in any order (railvib_ros.readiness)."""
+
+FULL_RUN_PARAMETERS: dict[str, dict[str, list[str]]] = {
+    TRACK_NODE: {'wait_for_nodes': [SIMULATOR_NODE, RECORDER_NODE]},
+    SIMULATOR_NODE: {'wait_for_nodes': [RECORDER_NODE]},
+}
+"""Overrides of ``nodes.yaml`` for a full run with a recorder (launch file, demo, benchmarks):
+the generator streams once the simulator and the recorder are matched with it and with each
+other; a simulator (re)started into a running stream steps once the recorder has its output."""
 
 
 def parameters_file() -> Path:

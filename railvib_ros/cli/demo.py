@@ -101,14 +101,15 @@ def _run(arguments: argparse.Namespace) -> int:
         print(f'ROS domain {runner.domain_id}; logs in {out / "logs"}')
         runner.start(graph.RECORDER_NODE, parameters={
             'bag_path': str(bag), 'record_typed_topics': settings['record_typed_topics']})
-        runner.start(graph.SIMULATOR_NODE)  # real-time pacing, from nodes.yaml
+        full_run = graph.FULL_RUN_PARAMETERS
+        # real-time pacing, from nodes.yaml
+        runner.start(graph.SIMULATOR_NODE, parameters=full_run[graph.SIMULATOR_NODE])
         latest, close = _status_watcher(context)
         try:
             # the stream starts once the simulator and the recorder are matched to it and to
             # each other (railvib_ros.readiness)
             runner.start(graph.TRACK_NODE, parameters={
-                'duration_s': duration_s,
-                'wait_for_nodes': [graph.SIMULATOR_NODE, graph.RECORDER_NODE]})
+                'duration_s': duration_s, **full_run[graph.TRACK_NODE]})
             print(f'streaming {duration_s:g} s of track at 1 kHz ...')
             _wait_for_steps(latest, steps // 2, runner, timeout_s=duration_s + 60.0)
             (result,) = set_parameters(graph.SIMULATOR_NODE, {STIFFNESS: stiffness}, 10.0,

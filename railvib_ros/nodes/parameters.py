@@ -120,6 +120,8 @@ def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
         default = defaults[spec.name]
         if spec.kind is float and isinstance(default, int) and not isinstance(default, bool):
             default = float(default)
+        if spec.kind is list and not default:  # rclpy would type [] as a byte array
+            default = Parameter.Type.STRING_ARRAY
         try:
             parameter = node.declare_parameter(spec.name, default, spec.descriptor())
         except Exception as error:  # noqa: BLE001 - rclpy raises several types for bad values

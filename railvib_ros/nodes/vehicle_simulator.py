@@ -40,13 +40,14 @@ from railvib_ros.nodes.common import (
 from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, ParameterSpec,
     refuse_unknown_parameters)
-from railvib_ros.nodes.readiness import ReadinessReporter
+from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
 from railvib_ros.transient import TransientWatch
 from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 from railvib_ros.stream import StreamMonitor, Verdict
 
 NODE_NAME = graph.SIMULATOR_NODE
 MATCH_TIMEOUT_S = 2.0  # longest wait for discovered subscribers to match before step 1
+WAIT_REPORT_S = 2.0    # waiting longer for wait_for_nodes is logged (every 5 s)
 STIFFNESS = 'elastic_layer_stiffness_n_per_m'
 DAMPING = 'elastic_layer_damping_n_s_per_m'
 RAMP = 'stiffness_ramp_s'
@@ -77,7 +78,10 @@ SPECS = (
     ParameterSpec('publish_per_wheel', bool, 'publish the 16 typed per-wheel topics'),
     ParameterSpec('publish_clock', bool, 'publish simulation time on /clock'),
     ParameterSpec('max_bridge_s', float, 'longest gap in the stream (s of samples) bridged '
-                  'on a straight line; a longer one begins a new segment', low=0.0, high=1.0),
+                  'smoothly; a longer one begins a new segment', low=0.0, high=1.0),
+    ParameterSpec('wait_for_nodes', list, 'take the first step once these nodes are matched '
+                  'with the outputs both ways (railvib_ros.readiness): a simulator started '
+                  'into a running stream loses no step to a late match; [] = at once'),
     ParameterSpec('max_queue_s', float, 'input kept waiting at most this long (s); older '
                   'samples are dropped and counted', low=0.01, high=600.0),
     ParameterSpec('max_catch_up_s', float, 'realtime: a loop later than this (s) skips the '
@@ -163,6 +167,7 @@ class VehicleSimulatorNode(Node):
         self.create_timer(values['status_period_s'], self._publish_status,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         ReadinessReporter(self)
+        self._gate = ReadinessGate(self, self._step_publisher, values['wait_for_nodes'])
         self._thread = threading.Thread(target=self._loop, name='stepper', daemon=True)
         self._thread.start()
         self.get_logger().info(
@@ -280,11 +285,16 @@ class VehicleSimulatorNode(Node):
 
     def _run_steps(self) -> None:
         counters = self._counters
-        # model time starts with the stream: wait for its first sample, then (briefly) for the
-        # discovered subscribers of our outputs to match, so that none misses step 1
+        # model time starts with the stream: wait for its first sample, for the nodes of
+        # wait_for_nodes to be matched with the step output both ways (the samples queue up
+        # meanwhile), then briefly for any other discovered subscriber, so none misses step 1
         with self._condition:
             while not self._queue and not self._stop.is_set():
                 self._condition.wait(timeout=0.1)
+        waited = time.monotonic()
+        while (missing := self._gate.missing()) and not self._stop.wait(0.01):
+            if time.monotonic() - waited > WAIT_REPORT_S:
+                throttled_warning(self, f'waiting for: {"; ".join(missing)}', period_s=5.0)
         settle_until = time.monotonic() + MATCH_TIMEOUT_S
         while not self._outputs_matched() and time.monotonic() < settle_until:
             self._stop.wait(0.01)

@@ -70,16 +70,18 @@ class Probe:
         time.sleep(seconds)
 
     @staticmethod
-    def wait_until(condition: Callable[[], bool], timeout_s: float) -> None:
+    def wait_until(condition: Callable[[], bool], timeout_s: float, *,
+                   describe: Callable[[], str] | None = None) -> None:
         """Wait until ``condition()`` holds.
 
         Raises:
-            TimeoutError: if it does not within ``timeout_s``.
+            TimeoutError: if it does not within ``timeout_s`` (with ``describe()``'s state).
         """
         deadline = time.monotonic() + timeout_s
         while not condition():
             if time.monotonic() > deadline:
-                raise TimeoutError(f'condition not met within {timeout_s} s')
+                state = f': {describe()}' if describe else ''
+                raise TimeoutError(f'condition not met within {timeout_s} s{state}')
             time.sleep(0.02)
 
     def wait_connected(self, timeout_s: float = 30.0) -> None:

@@ -62,8 +62,9 @@ def _first_stream_sample(bag: Path) -> list[int]:
 def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(tmp_path, order):
     # the handshake (railvib_ros.readiness): the generator streams once the simulator and the
     # recorder are matched with it and with each other, whoever starts first
-    parameters = {RECORDER: {}, SIM: {},
-                  TRACK: {'duration_s': STREAM_S, 'wait_for_nodes': [SIM, RECORDER]}}
+    full_run = graph.FULL_RUN_PARAMETERS
+    parameters = {RECORDER: {}, SIM: full_run[SIM],
+                  TRACK: {'duration_s': STREAM_S, **full_run[TRACK]}}
     for run in range(START_RUNS):
         bag = tmp_path / f'bag{run}'
         parameters[RECORDER] = {'bag_path': str(bag)}
@@ -106,3 +107,48 @@ def test_recorder_killed_bag_repaired_holds_what_was_simulated(tmp_path, graph_r
     assert analyze.main([str(bag), '--repair', '--output-dir', str(tmp_path / 'out'),
                          '--no-figures']) == 0
     assert 'complete, left as it is' in capsys.readouterr().out
+
+
+def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
+        tmp_path, graph_runner, probe, offline):
+    # a new simulator joins the running stream mid-way: a new run (run id), its rail faded in
+    # from its first heights; nothing beyond the unfaulted run's peak (the offline core on the
+    # same stream)
+    # the new process needs 2-5 s to start and be discovered: the stream outlasts that
+    bag, seconds = tmp_path / 'bag', 12.0
+    consumers = {'wait_for_nodes': [RECORDER, CLIENT_NODE]}
+    graph_runner.start(RECORDER, parameters={'bag_path': str(bag)})
+    simulator = graph_runner.start(SIM, parameters=consumers)
+    graph_runner.start(TRACK, parameters={'duration_s': seconds, 'wait_for_nodes': [
+        SIM, RECORDER, CLIENT_NODE]})
+    probe.wait_until(lambda: len(probe.steps) >= 2000, timeout_s=60.0)
+    os.kill(simulator.process.pid, signal.SIGKILL)
+    simulator.process.wait()
+    graph_runner.nodes.pop(SIM)
+    graph_runner.start(SIM, parameters=consumers)  # steps once the recorder and probe match
+    first_run = probe.steps[0][34]
+    probe.wait_until(lambda: probe.steps[-1][34] != first_run, timeout_s=60.0,
+                     describe=lambda: f'{len(probe.steps)} steps, all of the first run')
+    count = {'steps': -1, 'at': time.monotonic()}
+
+    def ended() -> bool:
+        if len(probe.steps) != count['steps']:
+            count.update(steps=len(probe.steps), at=time.monotonic())
+        return time.monotonic() - count['at'] > 1.5
+
+    probe.wait_until(ended, timeout_s=30.0)
+    probe.wait(1.0)  # the recorder's tail
+    codes = graph_runner.stop()
+    assert codes == {RECORDER: 0, TRACK: 0, SIM: 0}, codes
+    records = read_step_records(bag)
+    runs = list(dict.fromkeys(records.run_id))
+    assert len(runs) == 2
+    for run in runs:  # each run whole and in order, from step 1
+        steps = records.step_index[records.run_id == run]
+        np.testing.assert_array_equal(steps, np.arange(1, steps.size + 1))
+    second = records.run_id == runs[1]
+    assert records.bridged[second][:400].all()  # the joined stream faded in
+    clean = offline(sample_count=int(seconds * RATE_HZ))
+    peak = np.abs(records.hub_acceleration_m_per_s2).max()
+    assert peak <= 1.1 * np.abs(clean.hub_acceleration_m_per_s2).max()
+    assert analyze.main([str(bag), '--output-dir', str(tmp_path / 'out'), '--no-figures']) == 0
