@@ -138,3 +138,22 @@ def test_mcap_ros2_support_decodes_the_bag(graph_runner: GraphRunner, ros_node,
     (mcap_file,) = bag.glob('*.mcap')
     decoded = [list(m.ros_msg.data) for m in reader_module.read_ros2_messages(str(mcap_file))]
     assert decoded == [list(step_message(k).data) for k in range(5)]
+
+
+def test_use_sim_time_without_clock_is_counted_and_warned(graph_runner: GraphRunner, ros_node,
+                                                          tmp_path: Path) -> None:
+    """With use_sim_time and no /clock every stamp is 0: the recorder says so, not silently."""
+    bag = tmp_path / 'bag'
+    recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
+        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC], 'use_sim_time': True})
+    step_pub = ros_node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS)
+    wait_for_subscribers(step_pub, 1, timeout_s=15.0)
+    for k in range(20):
+        step_pub.publish(step_message(k))
+    time.sleep(1.0)
+    assert graph_runner.stop() == {graph.RECORDER_NODE: 0}
+    stderr = recorder.stderr()
+    assert 'stamped 0: use_sim_time is set and no /clock has arrived' in stderr
+    assert '20 stamped 0 (no /clock)' in stderr
+    with AnyReader([bag]) as reader:
+        assert [stamp for _, stamp, _ in reader.messages()] == [0] * 20
