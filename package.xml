@@ -10,11 +10,15 @@
   <maintainer email="railvib@example.com">railvib_ros developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- every module the package imports (test/test_package_xml.py checks it); threadpoolctl
+       is optional (no rosdep key): without it the executables limit BLAS threads through the
+       environment only -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
@@ -22,8 +26,13 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-ruamel.yaml</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
 
+  <!-- mcap and mcap-ros2-support (no rosdep keys) are optional: the tests using them skip -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-flake8</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

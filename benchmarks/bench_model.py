@@ -35,9 +35,12 @@ from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
+from railvib_ros.threads import limit_blas_threads
 
 BAND_LOW = (1.0, 3.0, 7.0, 13.0, 25.0, 60.0, 100.0)   # × rate / 1 kHz: up to 0.1 × rate
 BAND_HIGH = (150.0, 250.0)                            # 0.15-0.25 × rate
+
+limit_blas_threads()  # as the nodes and the commands run the model
 
 
 def hub_mode_error(params, settings) -> float:

@@ -7,6 +7,9 @@ from typing import Iterator
 import pytest
 
 from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner
+from railvib_ros.threads import limit_blas_threads
+
+limit_blas_threads()  # as the nodes and the commands run the model
 
 
 @pytest.fixture

@@ -3,3 +3,6 @@
 Node names, executables and topics are described once in :mod:`railvib_ros.graph`; the shared
 start-up, spin and shutdown plumbing lives in :mod:`railvib_ros.nodes.common`.
 """
+from railvib_ros.threads import limit_blas_threads
+
+limit_blas_threads()  # a package of executables: one BLAS thread

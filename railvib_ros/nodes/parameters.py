@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult)
@@ -150,6 +150,28 @@ def check_parameter_changes(specs: Mapping[str, ParameterSpec],
         if problem:
             return SetParametersResult(successful=False, reason=problem)
     return SetParametersResult(successful=True)
+
+
+def numeric_forms_of(specs: Mapping[str, ParameterSpec]) -> Callable[
+        [list[Parameter]], list[Parameter]]:
+    """A pre-set callback (``Node.add_pre_set_parameters_callback``) taking the forms
+    ``ros2 param set`` sends for a float: an integer (``200000000``) or a numeric string
+    (``2.0e8``, which YAML 1.1 does not read as a number) become the float; anything else is
+    passed on, to be refused by rclpy's type check with its reason."""
+    def convert(parameters: list[Parameter]) -> list[Parameter]:
+        converted = []
+        for parameter in parameters:
+            spec = specs.get(parameter.name)
+            value = parameter.value
+            if spec is not None and spec.kind is float and not isinstance(value, (bool, float)):
+                try:
+                    parameter = Parameter(parameter.name, Parameter.Type.DOUBLE, float(value))
+                except (TypeError, ValueError):
+                    pass  # not a number: the type check refuses it
+            converted.append(parameter)
+        return converted
+
+    return convert
 
 
 def refuse_unknown_parameters(node: Node) -> None:

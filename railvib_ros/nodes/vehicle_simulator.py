@@ -38,7 +38,7 @@ from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.nodes.common import (
     CLOCK_QOS, log_at_exit, run_node, run_until_shutdown, STREAM_QOS, throttled_warning)
 from railvib_ros.nodes.parameters import (
-    check_parameter_changes, declare_parameters, node_defaults, ParameterSpec,
+    check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of, ParameterSpec,
     refuse_unknown_parameters)
 from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
 from railvib_ros.transient import TransientWatch
@@ -162,6 +162,7 @@ class VehicleSimulatorNode(Node):
         self._make_publishers(values)
         self.create_subscription(Float64MultiArray, graph.IRREGULARITY_TOPIC, self._on_chunk,
                                  STREAM_QOS)
+        self.add_pre_set_parameters_callback(numeric_forms_of(self._specs))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.create_timer(values['status_period_s'], self._publish_status,

@@ -8,7 +8,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 import pytest
-from rcl_interfaces.msg import Parameter as ParameterMessage, SetParametersResult
+from rcl_interfaces.msg import Parameter as ParameterMessage, ParameterValue, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -107,8 +107,10 @@ class Probe:
             if not client.wait_for_services(timeout_sec=timeout_s):
                 raise TimeoutError(f'{node_name} parameter services not found')
             self._clients[node_name] = client
-        future = client.set_parameters([
-            ParameterMessage(name=name, value=Parameter(name, value=value).get_parameter_value())])
+        # a ParameterValue goes as it is (e.g. what `ros2 param set` builds from its text)
+        message = value if isinstance(value, ParameterValue) else Parameter(
+            name, value=value).get_parameter_value()
+        future = client.set_parameters([ParameterMessage(name=name, value=message)])
         self.wait_until(future.done, timeout_s)
         return future.result().results[0]
 

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from ruamel.yaml import YAML
 
@@ -100,8 +99,9 @@ def test_recorder_killed_bag_repaired_holds_what_was_simulated(tmp_path, graph_r
     np.testing.assert_array_equal(steps, np.arange(1, steps.size + 1))  # from 1, no hole
     assert steps.size >= 0.99 * simulated, (steps.size, simulated)
     if storage == 'mcap':  # mcap's own reader reads it whole, through the rebuilt summary
+        mcap_reader = pytest.importorskip('mcap.reader', reason='mcap not installed (optional)')
         with next(bag.glob('*.mcap')).open('rb') as stream:
-            reader = make_reader(stream)
+            reader = mcap_reader.make_reader(stream)
             counts = reader.get_summary().statistics.channel_message_counts
             assert sum(counts.values()) == steps.size + len(_first_stream_sample(bag))
     assert analyze.main([str(bag), '--repair', '--output-dir', str(tmp_path / 'out'),

@@ -125,7 +125,8 @@ def test_config_error_is_one_line_and_exit_2(graph_runner: GraphRunner, tmp_path
 def test_mcap_ros2_support_decodes_the_bag(graph_runner: GraphRunner, ros_node,
                                            tmp_path: Path) -> None:
     """The MCAP file carries schemas that mcap-ros2-support decodes (optional package)."""
-    from mcap_ros2 import reader as reader_module
+    reader_module = pytest.importorskip('mcap_ros2.reader',
+                                        reason='mcap-ros2-support not installed (optional)')
     bag = tmp_path / 'bag'
     graph_runner.start(graph.RECORDER_NODE, parameters={
         'bag_path': str(bag), 'topics': [graph.STEP_TOPIC]})

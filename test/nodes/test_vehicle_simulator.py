@@ -7,6 +7,8 @@ import time
 
 import numpy as np
 import pytest
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import get_parameter_value
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -87,7 +89,9 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
         'negative': (STIFFNESS, -5.0e7),
         'too large': (STIFFNESS, 1.0e12),
         'wrong type': (STIFFNESS, 'stiff'),
-        'integer': (STIFFNESS, 200000000),
+        'not a number, as ros2 param set sends it': (STIFFNESS, get_parameter_value('stiff')),
+        'a number too large, as ros2 param set sends it': (STIFFNESS,
+                                                           get_parameter_value('2.0e12')),
         'read-only': ('pacing', 'realtime'),
         'negative damping': ('elastic_layer_damping_n_s_per_m', -1.0),
         'negative ramp': ('stiffness_ramp_s', -1.0),
@@ -100,7 +104,11 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
     before = len(probe.steps)
     probe.wait(0.5)
     assert len(probe.steps) > before  # the stream went on through the refusals
-    result = probe.set_parameter(SIM, STIFFNESS, 2.0e8)
+    # the exact request of `ros2 param set /vehicle_simulator ... 2.0e8`: YAML 1.1 reads the
+    # text as a string, and the simulator takes it as the number
+    request = get_parameter_value('2.0e8')
+    assert request.type == ParameterType.PARAMETER_STRING
+    result = probe.set_parameter(SIM, STIFFNESS, request)
     assert result.successful, result.reason
     probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
     records = decode_records(probe.records())
@@ -122,6 +130,9 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
     difference = np.abs(records.hub_acceleration_m_per_s2[changed[0]:]
                         - unchanged.hub_acceleration_m_per_s2[changed[0]:]).max()
     assert difference > 1e-3 * np.abs(unchanged.hub_acceleration_m_per_s2).max()
+    # `ros2 param set ... 300000000` sends an integer: taken as 3e8 N/m
+    result = probe.set_parameter(SIM, STIFFNESS, get_parameter_value('300000000'))
+    assert result.successful, result.reason
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     _no_tracebacks(graph_runner)
 

@@ -9,7 +9,6 @@ import time
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 from railvib_ros.recording import repair_bag
@@ -78,9 +77,10 @@ def test_killed_writer_loses_nothing_checkpointed(tmp_path: Path, storage: str) 
     assert texts == [str(index) for index in range(len(texts))]  # in order, none doubled
     assert report.message_counts == {'/chatter': len(texts)}
     assert repair_bag(bag).repaired is False  # a repaired bag is complete
-    if storage == 'mcap':
-        with next(bag.glob('*.mcap')).open('rb') as stream:  # mcap's own reader, with summary
-            assert sum(1 for _ in make_reader(stream).iter_messages()) == len(texts)
+    if storage == 'mcap':  # mcap's own reader (optional: no rosdep key), through the summary
+        mcap_reader = pytest.importorskip('mcap.reader', reason='mcap not installed (optional)')
+        with next(bag.glob('*.mcap')).open('rb') as stream:
+            assert sum(1 for _ in mcap_reader.make_reader(stream).iter_messages()) == len(texts)
 
 
 def test_torn_last_record_is_dropped(tmp_path: Path) -> None:

@@ -1,0 +1,29 @@
+"""One BLAS thread for the processes that run the model (the nodes and the offline commands).
+
+The model's matrices are 25x25 to 75x75: multi-threaded BLAS only adds thread hand-off (a
+25x75 Cholesky solve took 15 ms with OpenBLAS threads, 0.05 ms without) and steals the second
+core from the ROS processes. :func:`limit_blas_threads` sets the thread variables for BLAS
+libraries not loaded yet and, where threadpoolctl is installed (it is optional: it has no
+rosdep key), limits the ones already loaded. It is called by ``railvib_ros.nodes`` and
+``railvib_ros.cli`` when they are imported — the packages of the executables — so that
+importing the core (``railvib_ros.model`` in a user's program, ``railvib_ros.graph`` in a
+launch file) changes nothing process-wide.
+"""
+from __future__ import annotations
+
+import os
+
+__all__ = ['limit_blas_threads']
+
+_VARIABLES = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
+
+
+def limit_blas_threads() -> None:
+    """Use one BLAS thread from now on, unless the environment says otherwise."""
+    for variable in _VARIABLES:
+        os.environ.setdefault(variable, '1')
+    try:
+        import threadpoolctl
+    except ImportError:
+        return
+    threadpoolctl.threadpool_limits(limits=1, user_api='blas')
