@@ -27,6 +27,8 @@ STEP_TOPIC = '/railvib/vehicle/step'
 CLOCK_TOPIC = '/clock'
 STATUS_TOPIC = '/railvib/vehicle/status'
 READY_TOPIC = '/railvib/ready'
+DIAGNOSTICS_TOPIC = '/diagnostics'
+"""Each node's health (railvib_ros.health) as diagnostic_msgs/DiagnosticArray, once a second."""
 """Latched start-up handshake reports (railvib_ros.readiness), JSON in std_msgs/String."""
 
 # Message layouts: the irregularity chunk in railvib_ros.stream, the aggregated step record in
@@ -37,6 +39,7 @@ ACCEL_STAMPED = 'geometry_msgs/msg/AccelStamped'
 WRENCH_STAMPED = 'geometry_msgs/msg/WrenchStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
 STRING = 'std_msgs/msg/String'
+DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
 
 
 def hub_acceleration_topic(wheel: str) -> str:
@@ -75,6 +78,7 @@ TOPIC_TYPES: dict[str, str] = {
     CLOCK_TOPIC: CLOCK,
     STATUS_TOPIC: STRING,
     READY_TOPIC: STRING,
+    DIAGNOSTICS_TOPIC: DIAGNOSTIC_ARRAY,
     **{hub_acceleration_topic(w): ACCEL_STAMPED for w in WHEELS},
     **{contact_force_topic(w): WRENCH_STAMPED for w in WHEELS},
 }

@@ -40,7 +40,9 @@ from railvib_ros.nodes.common import (
 from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of, ParameterSpec,
     refuse_unknown_parameters)
+from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
+from railvib_ros.health import simulator_health
 from railvib_ros.transient import TransientWatch
 from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 from railvib_ros.stream import StreamMonitor, Verdict
@@ -107,6 +109,8 @@ class LoopCounters:
     dropped_samples: int = 0
     stiffness_changes: int = 0
     change_transients: int = 0
+    parameter_requests: int = 0    # set-parameters requests, taken or refused
+    parameter_changes: int = 0     # the ones taken
     lateness_s: collections.deque = dataclasses.field(
         default_factory=lambda: collections.deque(maxlen=20000))
 
@@ -162,7 +166,16 @@ class VehicleSimulatorNode(Node):
         self._make_publishers(values)
         self.create_subscription(Float64MultiArray, graph.IRREGULARITY_TOPIC, self._on_chunk,
                                  STREAM_QOS)
-        self.add_pre_set_parameters_callback(numeric_forms_of(self._specs))
+        numeric_forms = numeric_forms_of(self._specs)
+
+        def before_set(parameters: list) -> list:
+            # every request passes here; rclpy's own checks (type, range, read-only) may
+            # refuse it before the on-set callback, so refusals are counted as requests that
+            # did not reach the post-set callback
+            self._counters.parameter_requests += 1
+            return numeric_forms(parameters)
+
+        self.add_pre_set_parameters_callback(before_set)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.create_timer(values['status_period_s'], self._publish_status,
@@ -189,6 +202,8 @@ class VehicleSimulatorNode(Node):
         self._stamp = Time()
         self._clock_message = ClockMessage(clock=self._stamp)
         self._status_publisher = self.create_publisher(String, graph.STATUS_TOPIC, 10)
+        self._diagnostics = DiagnosticsPublisher(self)
+        self._last_status: dict | None = None
         self._clock_publisher = (self.create_publisher(ClockMessage, graph.CLOCK_TOPIC,
                                                        CLOCK_QOS)
                                  if values['publish_clock'] else None)
@@ -244,6 +259,7 @@ class VehicleSimulatorNode(Node):
         return check_parameter_changes(self._specs, parameters)
 
     def _after_set_parameters(self, parameters) -> None:
+        self._counters.parameter_changes += 1
         values = {p.name: p.value for p in parameters}
         self._ramp_s = values.get(RAMP, self._ramp_s)
         if STIFFNESS in values or DAMPING in values:
@@ -395,6 +411,7 @@ class VehicleSimulatorNode(Node):
             'skipped_steps': counters.skipped_steps, 'dropped_samples': counters.dropped_samples,
             'stiffness_changes': counters.stiffness_changes,
             'change_transients': counters.change_transients,
+            'refused_parameters': counters.parameter_requests - counters.parameter_changes,
             'elastic_layer_stiffness_n_per_m':
                 self._simulator.params.elastic_layer_stiffness_n_per_m,
             'lateness_p50_s': float(np.percentile(lateness, 50)),
@@ -419,6 +436,8 @@ class VehicleSimulatorNode(Node):
                               f'{self._step_publisher.topic_name} in this domain: their records '
                               'mix with ours (run_id tells them apart)')
         self._status_publisher.publish(String(data=json.dumps(status)))
+        self._diagnostics.publish(simulator_health(status, self._last_status))
+        self._last_status = status
 
 
 def main() -> int:

@@ -1,0 +1,73 @@
+"""A node's health from its counters: the level and message of its ``/diagnostics`` status.
+
+No ROS import: :mod:`railvib_ros.nodes.diagnostics` puts the result in a
+``diagnostic_msgs/DiagnosticStatus`` (levels as there: OK 0, WARN 1, ERROR 2). A counter that
+grew since the last report raises the level of this one; what made it is the message, every
+counter is a key-value. What is an error: data lost or refused (dropped samples, skipped
+steps, chunks dropped as malformed or non-finite or at another rate, another simulator on the
+same topics); what is a warning: waiting for input (starvation), a stream handled (gap,
+restart, resync, stale or implausible chunk), a refused parameter change, a live change's
+transient. A real-time loop more than 1 ms late that caught up (an overrun: several a second on
+a loaded 2-core host) changes no output (the stamps are simulation time): it is said, not
+warned about; a loop too late to catch up skips steps, an error.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+__all__ = ['Health', 'OK', 'WARN', 'ERROR', 'simulator_health']
+
+OK, WARN, ERROR = 0, 1, 2
+
+_SIMULATOR_COUNTERS = (
+    # (status key, level when it grows, what it means)
+    ('dropped_samples', ERROR, 'input samples dropped'),
+    ('skipped_steps', ERROR, 'steps skipped (the loop was too late to catch up)'),
+    ('overruns', OK, 'times 1 ms late, caught up'),
+    ('starvations', WARN, 'waited for track input'),
+    ('refused_parameters', WARN, 'parameter changes refused'),
+    ('change_transients', WARN, 'live change with a transient'),
+)
+_CHUNK_LEVELS = {'malformed': ERROR, 'non_finite': ERROR, 'rate_mismatch': ERROR,
+                 'gap': WARN, 'restart': WARN, 'resync': WARN, 'implausible': WARN,
+                 'stale': WARN}
+
+
+@dataclass(frozen=True)
+class Health:
+    """One report: level, one-line message, and the counters as text key-values."""
+
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+def simulator_health(status: Mapping, previous: Mapping | None) -> Health:
+    """The simulator's health from its status (``VehicleSimulatorNode.status()``) and the
+    status of the previous report (``None``: the first)."""
+    before = previous or {}
+    level, reasons = OK, []
+    for key, key_level, meaning in _SIMULATOR_COUNTERS:
+        grown = status.get(key, 0) - before.get(key, 0)
+        if grown > 0:
+            level = max(level, key_level)
+            reasons.append(f'{grown} {meaning}')
+    chunks, chunks_before = status.get('chunks', {}), before.get('chunks', {})
+    for verdict, verdict_level in _CHUNK_LEVELS.items():
+        grown = chunks.get(verdict, 0) - chunks_before.get(verdict, 0)
+        if grown > 0:
+            level = max(level, verdict_level)
+            reasons.append(f'{grown} {verdict} chunk(s)')
+    if status.get('other_simulators', 0):
+        level = ERROR
+        reasons.append(f'{status["other_simulators"]} other simulator(s) on the step topic')
+    if status.get('waiting_for_input'):
+        reasons.append('waiting for track input')
+    elif not status.get('steps'):
+        reasons.append('no step yet: waiting for the stream')
+    values = {key: str(value) for key, value in status.items() if key != 'chunks'}
+    values.update({f'chunks_{verdict}': str(count) for verdict, count in chunks.items()})
+    if status.get('steps') and not status.get('waiting_for_input'):
+        reasons.insert(0, 'stepping')
+    return Health(level, '; '.join(reasons), values)

@@ -1,0 +1,49 @@
+"""Health levels of the simulator's /diagnostics status from its counters."""
+from __future__ import annotations
+
+from railvib_ros.health import ERROR, OK, simulator_health, WARN
+
+QUIET = {'steps': 1000, 'overruns': 0, 'skipped_steps': 0, 'dropped_samples': 0,
+         'starvations': 0, 'refused_parameters': 0, 'change_transients': 0,
+         'other_simulators': 0, 'waiting_for_input': False,
+         'chunks': {'accepted': 100, 'gap': 0, 'malformed': 0}}
+
+
+def _grown(**changes):
+    status = {**QUIET, **{k: v for k, v in changes.items() if k != 'chunks'}}
+    status['chunks'] = {**QUIET['chunks'], **changes.get('chunks', {})}
+    return status
+
+
+def test_a_quiet_run_is_ok_and_every_counter_is_a_value():
+    health = simulator_health(QUIET, None)
+    assert health.level == OK and health.message == 'stepping'  # steps > 0
+    assert health.values['steps'] == '1000' and health.values['chunks_accepted'] == '100'
+
+
+def test_counters_that_grew_since_the_last_report_set_the_level():
+    assert simulator_health(_grown(starvations=2), QUIET).level == WARN
+    late = simulator_health(_grown(overruns=2), QUIET)  # caught up: no output changed
+    assert late.level == OK and late.message == 'stepping; 2 times 1 ms late, caught up'
+    assert simulator_health(_grown(skipped_steps=5), QUIET).level == ERROR
+    assert simulator_health(_grown(refused_parameters=1), QUIET).message == (
+        'stepping; 1 parameter changes refused')
+    assert simulator_health(_grown(chunks={'gap': 1}), QUIET).level == WARN
+    lost = simulator_health(_grown(dropped_samples=10, chunks={'malformed': 1}), QUIET)
+    assert lost.level == ERROR
+    assert lost.message == 'stepping; 10 input samples dropped; 1 malformed chunk(s)'
+
+
+def test_before_the_first_step_it_says_so():
+    assert simulator_health({**QUIET, 'steps': 0}, None).message == (
+        'no step yet: waiting for the stream')
+
+
+def test_a_counter_that_did_not_grow_since_is_ok_again():
+    earlier = _grown(starvations=2)
+    assert simulator_health(earlier, earlier).level == OK
+
+
+def test_another_simulator_is_an_error_while_it_is_there():
+    assert simulator_health(_grown(other_simulators=1), _grown(other_simulators=1)).level == (
+        ERROR)
