@@ -24,7 +24,9 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
 
 from railvib_ros.errors import ConfigError, RailvibError
 
@@ -53,6 +55,18 @@ CLOCK_QOS = QoSProfile(
 
 SPIN_TIMEOUT_S = 0.1
 """Longest a spin call blocks (s): bounds the latency of noticing a shutdown."""
+
+
+def stream_publisher(node: Node, message_type: type, topic: str) -> Publisher:
+    """A publisher of a data stream: :data:`STREAM_QOS`, with the standard overrides of
+    history, depth and reliability (``-p qos_overrides./railvib/vehicle/step.publisher.depth:=
+    100`` or in a params file) as rclcpp and rclpy nodes take them: read-only parameters, read
+    at start-up."""
+    # rclpy writes the overrides into the profile it is given: a copy, not STREAM_QOS itself
+    qos = QoSProfile(history=STREAM_QOS.history, depth=STREAM_QOS.depth,
+                     reliability=STREAM_QOS.reliability, durability=STREAM_QOS.durability)
+    return node.create_publisher(message_type, topic, qos, qos_overriding_options=(
+        QoSOverridingOptions.with_default_policies()))
 
 
 class ExecutorKind(enum.Enum):

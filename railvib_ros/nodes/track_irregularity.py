@@ -22,7 +22,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
-from railvib_ros.nodes.common import run_node, run_until_shutdown, STREAM_QOS, throttled_warning
+from railvib_ros.nodes.common import (
+    run_node, run_until_shutdown, stream_publisher, throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 from railvib_ros.nodes.readiness import ReadinessGate
@@ -113,8 +114,7 @@ class TrackIrregularityNode(Node):
         self._lead_samples = int(values['lead_s'] * self._rate_hz)
         self._total_samples = (int(round(values['duration_s'] * self._rate_hz))
                                if values['duration_s'] > 0 else None)
-        self._publisher = self.create_publisher(Float64MultiArray, graph.IRREGULARITY_TOPIC,
-                                                STREAM_QOS)
+        self._publisher = stream_publisher(self, Float64MultiArray, graph.IRREGULARITY_TOPIC)
         self._gate = ReadinessGate(self, self._publisher, values['wait_for_nodes'] or ())
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name='streamer', daemon=True)

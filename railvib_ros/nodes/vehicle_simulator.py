@@ -36,7 +36,8 @@ from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.follower import FollowedStep, TrackFollower
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.nodes.common import (
-    CLOCK_QOS, log_at_exit, run_node, run_until_shutdown, STREAM_QOS, throttled_warning)
+    CLOCK_QOS, log_at_exit, run_node, run_until_shutdown, STREAM_QOS, stream_publisher,
+    throttled_warning)
 from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of, ParameterSpec,
     refuse_unknown_parameters)
@@ -191,8 +192,7 @@ class VehicleSimulatorNode(Node):
             f'{values["pacing"]} pacing')
 
     def _make_publishers(self, values: dict) -> None:
-        qos = STREAM_QOS
-        self._step_publisher = self.create_publisher(Float64MultiArray, graph.STEP_TOPIC, qos)
+        self._step_publisher = stream_publisher(self, Float64MultiArray, graph.STEP_TOPIC)
         self._step_message = Float64MultiArray()
         self._step_message.layout.dim = [
             MultiArrayDimension(label=FIELDS_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)]
@@ -218,9 +218,9 @@ class VehicleSimulatorNode(Node):
                 force.header.frame_id = wheel
                 force.header.stamp = self._stamp
                 self._wheel_publishers.append((
-                    self.create_publisher(AccelStamped, graph.hub_acceleration_topic(wheel), qos),
+                    stream_publisher(self, AccelStamped, graph.hub_acceleration_topic(wheel)),
                     accel,
-                    self.create_publisher(WrenchStamped, graph.contact_force_topic(wheel), qos),
+                    stream_publisher(self, WrenchStamped, graph.contact_force_topic(wheel)),
                     force))
                 self._output_publishers += [self._wheel_publishers[-1][0],
                                             self._wheel_publishers[-1][2]]

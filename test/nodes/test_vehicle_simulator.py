@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import get_parameter_value
+from rclpy.qos import ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -369,3 +370,28 @@ def test_sigterm_exits_0_without_traceback(graph_runner, probe, node_name, tmp_p
     node.process.send_signal(signal.SIGTERM)
     assert node.process.wait(timeout=15) == 0
     assert 'Traceback' not in node.stderr(), node.stderr()
+
+
+def test_publishers_take_the_standard_qos_overrides(graph_runner, probe):
+    # what a ROS 2 user sets for a topic: qos_overrides./<topic>.publisher.<policy>
+    graph_runner.start(SIM, parameters={
+        f'qos_overrides.{graph.STEP_TOPIC}.publisher.reliability': 'best_effort',
+        f'qos_overrides.{graph.hub_acceleration_topic("axle1_left")}.publisher.depth': 20})
+    graph_runner.start(TRACK, parameters={
+        f'qos_overrides.{graph.IRREGULARITY_TOPIC}.publisher.reliability': 'best_effort'})
+    node = probe.node
+
+    def offered(topic):
+        infos = node.get_publishers_info_by_topic(topic)
+        return infos[0].qos_profile if infos else None
+
+    probe.wait_until(lambda: offered(graph.STEP_TOPIC) and offered(graph.IRREGULARITY_TOPIC),
+                     timeout_s=30.0)
+    assert offered(graph.STEP_TOPIC).reliability == ReliabilityPolicy.BEST_EFFORT
+    assert offered(graph.IRREGULARITY_TOPIC).reliability == ReliabilityPolicy.BEST_EFFORT
+    assert offered(graph.contact_force_topic('axle1_left')).reliability == (
+        ReliabilityPolicy.RELIABLE)  # not overridden
+    assert probe.set_parameter(
+        SIM, f'qos_overrides.{graph.STEP_TOPIC}.publisher.depth', 3).successful is False
+    assert graph_runner.stop() == {SIM: 0, TRACK: 0}
+    _no_tracebacks(graph_runner)
