@@ -16,7 +16,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping
 
-__all__ = ['Health', 'OK', 'WARN', 'ERROR', 'simulator_health']
+__all__ = ['generator_health', 'Health', 'OK', 'recorder_health', 'WARN', 'ERROR',
+           'simulator_health']
+
+WAIT_WARN_S = 2.0
+"""A generator still waiting for its consumers after this (s) warns."""
 
 OK, WARN, ERROR = 0, 1, 2
 
@@ -71,3 +75,28 @@ def simulator_health(status: Mapping, previous: Mapping | None) -> Health:
     if status.get('steps') and not status.get('waiting_for_input'):
         reasons.insert(0, 'stepping')
     return Health(level, '; '.join(reasons), values)
+
+
+def generator_health(*, missing: list[str], waited_s: float, samples: int,
+                     ended: bool) -> Health:
+    """The generator's health: waiting for ``missing`` (links of its handshake) for
+    ``waited_s``, ``samples`` streamed, the stream ``ended`` (``duration_s`` reached)."""
+    values = {'samples': str(samples), 'waiting_for': '; '.join(missing)}
+    if missing:
+        return Health(WARN if waited_s > WAIT_WARN_S else OK,
+                      f'waiting for: {"; ".join(missing)}', values)
+    return Health(OK, f'stream ended after {samples} samples' if ended else
+                  f'streaming: {samples} samples', values)
+
+
+def recorder_health(counts: Mapping[str, int], unclocked: int,
+                    previous_unclocked: int) -> Health:
+    """The recorder's health from its message counts per topic and the messages stamped 0
+    (``use_sim_time`` without ``/clock``) now and at the previous report."""
+    values = {topic: str(count) for topic, count in counts.items()}
+    values['stamped_0'] = str(unclocked)
+    message = f'recording: {sum(counts.values())} messages'
+    if unclocked > previous_unclocked:
+        return Health(WARN, f'{message}; {unclocked - previous_unclocked} stamped 0 '
+                      '(use_sim_time, no /clock)', values)
+    return Health(OK, message, values)

@@ -1,7 +1,8 @@
 """Health levels of the simulator's /diagnostics status from its counters."""
 from __future__ import annotations
 
-from railvib_ros.health import ERROR, OK, simulator_health, WARN
+from railvib_ros.health import (
+    ERROR, generator_health, OK, recorder_health, simulator_health, WARN, WAIT_WARN_S)
 
 QUIET = {'steps': 1000, 'overruns': 0, 'skipped_steps': 0, 'dropped_samples': 0,
          'starvations': 0, 'refused_parameters': 0, 'change_transients': 0,
@@ -47,3 +48,21 @@ def test_a_counter_that_did_not_grow_since_is_ok_again():
 def test_another_simulator_is_an_error_while_it_is_there():
     assert simulator_health(_grown(other_simulators=1), _grown(other_simulators=1)).level == (
         ERROR)
+
+
+def test_a_generator_waiting_long_for_its_consumers_warns():
+    waiting = {'missing': ['/bag_recorder: no ready report (not started?)'], 'samples': 0,
+               'ended': False}
+    assert generator_health(waited_s=0.5, **waiting).level == OK  # discovery takes a moment
+    late = generator_health(waited_s=WAIT_WARN_S + 1, **waiting)
+    assert late.level == WARN and late.message.startswith('waiting for: /bag_recorder')
+    assert generator_health(missing=[], waited_s=9, samples=500, ended=False).message == (
+        'streaming: 500 samples')
+    assert generator_health(missing=[], waited_s=9, samples=500, ended=True).level == OK
+
+
+def test_a_recorder_stamping_0_warns():
+    counts = {'/railvib/vehicle/step': 10}
+    assert recorder_health(counts, 0, 0).message == 'recording: 10 messages'
+    assert recorder_health(counts, 5, 2).level == WARN
+    assert recorder_health(counts, 5, 5).level == OK

@@ -30,7 +30,8 @@ REPORT_PERIOD_S = 0.05
 :data:`REPEAT_S` (the latched report reaches late joiners; the repeat is for a lost one)."""
 REPEAT_S = 1.0
 
-_INFRASTRUCTURE_TOPICS = frozenset({'/rosout', '/parameter_events', graph.READY_TOPIC})
+_INFRASTRUCTURE_TOPICS = frozenset({'/rosout', '/parameter_events', graph.READY_TOPIC,
+                                    graph.DIAGNOSTICS_TOPIC})
 
 
 def _peers(infos: Iterable) -> list[str]:

@@ -38,10 +38,13 @@ from railvib_ros.nodes.common import (
     ExecutorKind, log_at_exit, run_node, STREAM_QOS, throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
+from railvib_ros.health import recorder_health
+from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.recording import CrashSafeWriter, STORAGES
 
 EXECUTORS = {kind.value: kind for kind in ExecutorKind}
+DIAGNOSTICS_PERIOD_S = 1.0
 
 
 def message_class(type_name: str) -> type:
@@ -116,7 +119,16 @@ class BagRecorder(Node):
         self.create_timer(values['checkpoint_period_s'], self._writer.checkpoint,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         ReadinessReporter(self)
+        self._diagnostics = DiagnosticsPublisher(self)
+        self._reported_unclocked = 0
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(wanted)} topics to {path} ({storage})')
+
+    def _publish_diagnostics(self) -> None:
+        self._diagnostics.publish(recorder_health(
+            self._writer.counts, self.unclocked_messages, self._reported_unclocked))
+        self._reported_unclocked = self.unclocked_messages
 
     def _writer_callback(self, connection: Any) -> Callable[[bytes], None]:
         write = self._writer.write

@@ -17,15 +17,18 @@ import time
 import uuid
 import warnings
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
+from railvib_ros.health import generator_health
 from railvib_ros.nodes.common import (
     run_node, run_until_shutdown, stream_publisher, throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
+from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessGate
 from railvib_ros.stream import chunk_layout, encode_chunk
 from railvib_ros.track.presets import load_track_config
@@ -33,6 +36,7 @@ from railvib_ros.track.synthesis import RailProfileSynthesizer, ScalingMode
 
 NODE_NAME = graph.TRACK_NODE
 WAIT_REPORT_S = 2.0
+DIAGNOSTICS_PERIOD_S = 1.0
 """Waiting longer than this (s) for the nodes of ``wait_for_nodes`` is logged (every 5 s)."""
 SPECS = (
     ParameterSpec('track_preset', str, 'track preset of track.yaml ("" = default)'),
@@ -116,6 +120,12 @@ class TrackIrregularityNode(Node):
                                if values['duration_s'] > 0 else None)
         self._publisher = stream_publisher(self, Float64MultiArray, graph.IRREGULARITY_TOPIC)
         self._gate = ReadinessGate(self, self._publisher, values['wait_for_nodes'] or ())
+        self._missing: list[str] = []
+        self._wait_began = time.monotonic()
+        self._ended = False
+        self._diagnostics = DiagnosticsPublisher(self)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name='streamer', daemon=True)
         self._thread.start()
@@ -139,11 +149,17 @@ class TrackIrregularityNode(Node):
     def _loop(self) -> None:
         run_until_shutdown(self, self._stream_chunks)
 
+    def _publish_diagnostics(self) -> None:
+        self._diagnostics.publish(generator_health(
+            missing=self._missing, waited_s=time.monotonic() - self._wait_began,
+            samples=self._stream.next_index, ended=self._ended))
+
     def _stream_chunks(self) -> None:
-        waited = time.monotonic()
         while (missing := self._gate.missing()) and not self._stop.wait(0.01):
-            if time.monotonic() - waited > WAIT_REPORT_S:
+            self._missing = missing
+            if time.monotonic() - self._wait_began > WAIT_REPORT_S:
                 throttled_warning(self, f'waiting for: {"; ".join(missing)}', period_s=5.0)
+        self._missing = []
         if self._stop.is_set():
             return
         if self._gate.waited_for:
@@ -160,6 +176,7 @@ class TrackIrregularityNode(Node):
                 if self._total_samples is not None:
                     count = min(count, self._total_samples - self._stream.next_index)
                     if count <= 0:
+                        self._ended = True
                         return
                     if count < self._chunk:  # the last chunk ends exactly at duration_s
                         message.layout.dim = self._layout(count)

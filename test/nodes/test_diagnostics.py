@@ -52,3 +52,23 @@ def test_simulator_diagnostics_follow_its_counters(graph_runner, probe):
     probe.wait_until(lambda: any(r.level == DiagnosticStatus.OK for r in reports[seen:]),
                      timeout_s=10.0)
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
+
+
+def test_generator_and_recorder_report_too(graph_runner, probe, tmp_path):
+    reports: dict[str, list[DiagnosticStatus]] = {}
+    probe.node.create_subscription(
+        DiagnosticArray, graph.DIAGNOSTICS_TOPIC,
+        lambda message: [reports.setdefault(s.name, []).append(s) for s in message.status], 10)
+    # the generator waits for a simulator that is not there yet: it says so
+    graph_runner.start(TRACK, parameters={'duration_s': 0.5, 'wait_for_nodes': [SIM]})
+    probe.wait_until(lambda: any(r.level == DiagnosticStatus.WARN and
+                                 r.message.startswith('waiting for: /vehicle_simulator')
+                                 for r in reports.get(f'/{TRACK}', [])), timeout_s=30.0)
+    graph_runner.start(graph.RECORDER_NODE, parameters={'bag_path': str(tmp_path / 'bag')})
+    graph_runner.start(SIM)
+    probe.wait_until(lambda: any(r.message == 'stream ended after 500 samples'
+                                 for r in reports.get(f'/{TRACK}', [])), timeout_s=30.0)
+    probe.wait_until(lambda: any(r.level == DiagnosticStatus.OK and r.message.startswith(
+        'recording: ') and r.message != 'recording: 0 messages'
+        for r in reports.get(f'/{graph.RECORDER_NODE}', [])), timeout_s=30.0)
+    assert graph_runner.stop() == {TRACK: 0, graph.RECORDER_NODE: 0, SIM: 0}
