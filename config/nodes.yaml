@@ -3,9 +3,9 @@
 bag_recorder:
   ros__parameters:
     bag_path: ''                  # bag directory to create; empty: rosbag2_<UTC time> in cwd
-    topics:                       # names from railvib_ros.graph
-      - /railvib/vehicle/step
-      - /railvib/track/irregularity
+    topics:                       # graph topics; relative ones in the recorder's namespace
+      - railvib/vehicle/step
+      - railvib/track/irregularity
     record_typed_topics: false    # also the 16 per-wheel AccelStamped/WrenchStamped topics
     storage: mcap                 # mcap or sqlite3
     qos_depth: 5000               # subscription history depth (messages), as the publishers

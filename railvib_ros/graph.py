@@ -27,12 +27,14 @@ STEP_TOPIC = '/railvib/vehicle/step'
 CLOCK_TOPIC = '/clock'
 STATUS_TOPIC = '/railvib/vehicle/status'
 READY_TOPIC = '/railvib/ready'
+"""Latched start-up handshake reports (railvib_ros.readiness), JSON in std_msgs/String: one
+topic for the whole domain, the reports name their nodes in full."""
 DIAGNOSTICS_TOPIC = '/diagnostics'
 """Each node's health (railvib_ros.health) as diagnostic_msgs/DiagnosticArray, once a second."""
-"""Latched start-up handshake reports (railvib_ros.readiness), JSON in std_msgs/String."""
 
-# Message layouts: the irregularity chunk in railvib_ros.stream, the aggregated step record in
-# railvib_ros.step_record.
+# The names here are those in the root namespace; the nodes use them relative (relative()), so
+# a namespaced node's topics are <namespace>/railvib/... Message layouts: the irregularity chunk
+# in railvib_ros.stream, the aggregated step record in railvib_ros.step_record.
 
 FLOAT64_MULTI_ARRAY = 'std_msgs/msg/Float64MultiArray'
 ACCEL_STAMPED = 'geometry_msgs/msg/AccelStamped'
@@ -82,7 +84,29 @@ TOPIC_TYPES: dict[str, str] = {
     **{hub_acceleration_topic(w): ACCEL_STAMPED for w in WHEELS},
     **{contact_force_topic(w): WRENCH_STAMPED for w in WHEELS},
 }
-"""Every topic of the graph and its ROS type name (``pkg/msg/Type``)."""
+"""Every topic of the graph, by its name in the root namespace, and its ROS type name."""
+
+ABSOLUTE_TOPICS = frozenset({CLOCK_TOPIC, DIAGNOSTICS_TOPIC, READY_TOPIC})
+"""Topics that stay where they are in a namespace: /clock and /diagnostics by ROS convention,
+the handshake because its reports name nodes by their full names."""
+
+
+def relative(topic: str) -> str:
+    """``topic`` as the nodes name it: relative (but :data:`ABSOLUTE_TOPICS`), so that a
+    namespace (``-r __ns:=/car2``) or a remap moves it; in the root namespace it resolves to
+    ``topic`` itself."""
+    return topic if topic in ABSOLUTE_TOPICS else topic.lstrip('/')
+
+
+def topic_type(name: str) -> str | None:
+    """The ROS type of a graph topic named as in the root namespace, relative, or resolved in
+    a namespace (``/car2/railvib/vehicle/step``); None if ``name`` is none of them."""
+    if name in TOPIC_TYPES:
+        return TOPIC_TYPES[name]
+    for topic, type_name in TOPIC_TYPES.items():
+        if topic not in ABSOLUTE_TOPICS and (name == relative(topic) or name.endswith(topic)):
+            return type_name
+    return None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -149,28 +149,33 @@ class GraphRunner:
         return graph_environment(self.domain_id)
 
     def start(self, name: str, *, parameters: Mapping[str, Any] | None = None,
-              ros_args: list[str] | None = None) -> NodeProcess:
+              ros_args: list[str] | None = None, namespace: str = '') -> NodeProcess:
         """Start node ``name`` with the parameters file plus ``-p`` overrides.
 
         Args:
             name: a node of :data:`railvib_ros.graph.NODES`.
             parameters: overrides, values encoded as JSON (a subset of YAML).
             ros_args: further ROS arguments appended after ``--ros-args``.
+            namespace: the node's namespace (``/car2``); its topics are then ``/car2/railvib/…``.
+                The node is known here as ``car2/<name>`` (``nodes``, ``stop()``'s codes).
 
         Raises:
             KeyError: unknown node name. ValueError: node already started.
         """
         spec = graph.NODES[name]
-        if name in self.nodes:
-            raise ValueError(f'node {name} already started')
+        key = f'{namespace.strip("/")}/{name}' if namespace.strip('/') else name
+        if key in self.nodes:
+            raise ValueError(f'node {key} already started')
         params_file = self.params_file or graph.parameters_file()
         argv = resolve_command(spec) + ['--ros-args', '--params-file', str(params_file)]
-        for key, value in (parameters or {}).items():
-            argv += ['-p', f'{key}:={json.dumps(value)}']
+        if namespace.strip('/'):
+            argv += ['-r', f'__ns:={namespace}']
+        for parameter, value in (parameters or {}).items():
+            argv += ['-p', f'{parameter}:={json.dumps(value)}']
         argv += ros_args or []
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        stdout_path = self.log_dir / f'{name}.stdout'
-        stderr_path = self.log_dir / f'{name}.stderr'
+        stdout_path = self.log_dir / f'{key.replace("/", "_")}.stdout'
+        stderr_path = self.log_dir / f'{key.replace("/", "_")}.stderr'
         # The child inherits SIGINT/SIGTERM blocked: a stop during interpreter start-up and
         # imports stays pending until run_node unblocks it, instead of killing the process
         # with a KeyboardInterrupt traceback.
@@ -184,7 +189,7 @@ class GraphRunner:
             signal.pthread_sigmask(signal.SIG_SETMASK, previous_mask)
         node = NodeProcess(spec=spec, process=process, stdout_path=stdout_path,
                            stderr_path=stderr_path)
-        self.nodes[name] = node
+        self.nodes[key] = node
         return node
 
     def stop(self, *, timeout_s: float = STOP_TIMEOUT_S) -> dict[str, int]:

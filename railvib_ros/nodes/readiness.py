@@ -30,8 +30,8 @@ REPORT_PERIOD_S = 0.05
 :data:`REPEAT_S` (the latched report reaches late joiners; the repeat is for a lost one)."""
 REPEAT_S = 1.0
 
-_INFRASTRUCTURE_TOPICS = frozenset({'/rosout', '/parameter_events', graph.READY_TOPIC,
-                                    graph.DIAGNOSTICS_TOPIC})
+_INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events', graph.READY_TOPIC,
+                          graph.DIAGNOSTICS_TOPIC)
 
 
 def _peers(infos: Iterable) -> list[str]:
@@ -40,14 +40,15 @@ def _peers(infos: Iterable) -> list[str]:
 
 def own_report(node: Node) -> ReadyReport:
     """What ``node``'s railvib publishers and subscriptions are matched with, now."""
+    infrastructure = {node.resolve_topic_name(topic) for topic in _INFRASTRUCTURE_TOPICS}
     subscribed = {
         s.topic_name: matched_peers(s.get_publisher_count(),
                                     _peers(node.get_publishers_info_by_topic(s.topic_name)))
-        for s in node.subscriptions if s.topic_name not in _INFRASTRUCTURE_TOPICS}
+        for s in node.subscriptions if s.topic_name not in infrastructure}
     publishing = {
         p.topic_name: matched_peers(p.get_subscription_count(),
                                     _peers(node.get_subscriptions_info_by_topic(p.topic_name)))
-        for p in node.publishers if p.topic_name not in _INFRASTRUCTURE_TOPICS}
+        for p in node.publishers if p.topic_name not in infrastructure}
     return ReadyReport(node=node.get_fully_qualified_name(), subscribed=subscribed,
                        publishing=publishing)
 

@@ -13,7 +13,8 @@ checkpoint period.
 
 Parameters (all read-only, from ``config/nodes.yaml`` section ``bag_recorder``):
     bag_path (string): bag directory to create; empty → ``rosbag2_<UTC time>`` in the cwd.
-    topics (string[]): topics to record; every one must be a topic of railvib_ros.graph.
+    topics (string[]): topics to record; every one a topic of railvib_ros.graph, relative (in the
+        recorder's namespace, through remaps) or resolved (``/car2/railvib/vehicle/step``).
     record_typed_topics (bool): also record the 16 per-wheel typed topics.
     storage (string): ``mcap`` or ``sqlite3``.
     qos_depth (int): subscription history depth (messages), 1 … 100000.
@@ -65,7 +66,8 @@ def message_class(type_name: str) -> type:
 
 SPECS = (
     ParameterSpec('bag_path', str, 'bag directory to create ("" = rosbag2_<UTC time> in cwd)'),
-    ParameterSpec('topics', list, 'topics to record (names from railvib_ros.graph)'),
+    ParameterSpec('topics', list, 'graph topics to record; relative names resolve in the '
+                  'namespace, each is recorded under its resolved name'),
     ParameterSpec('record_typed_topics', bool,
                   'also record the 16 per-wheel AccelStamped/WrenchStamped topics'),
     ParameterSpec('storage', str, 'bag storage', choices=tuple(STORAGES)),
@@ -94,13 +96,18 @@ class BagRecorder(Node):
                                    values['record_typed_topics'])
         storage, depth, executor = values['storage'], values['qos_depth'], values['executor']
         self.executor_kind = EXECUTORS[executor]
-        wanted = list(dict.fromkeys(list(topics) + (list(graph.TYPED_TOPICS) if typed else [])))
-        unknown = [topic for topic in wanted if topic not in graph.TOPIC_TYPES]
+        # relative names resolve in the recorder's namespace (and through remaps); a topic is
+        # recorded under its resolved name
+        given = list(dict.fromkeys(list(topics) + (
+            [graph.relative(t) for t in graph.TYPED_TOPICS] if typed else [])))
+        unknown = [topic for topic in given if graph.topic_type(topic) is None]
         if unknown:
             raise ConfigError(f'topics: not a railvib_ros topic: {", ".join(unknown)}')
-        if not wanted:
+        if not given:
             raise ConfigError('topics: nothing to record')
-        classes = {topic: message_class(graph.TOPIC_TYPES[topic]) for topic in wanted}
+        types = {self.resolve_topic_name(topic): graph.topic_type(topic) for topic in given}
+        wanted = list(types)
+        classes = {topic: message_class(types[topic]) for topic in wanted}
         path = Path(bag_path or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.gmtime()))
         self.bag_path = path
         self.unclocked_messages = 0
@@ -112,7 +119,7 @@ class BagRecorder(Node):
         qos = QoSProfile(history=STREAM_QOS.history, depth=depth,
                          reliability=STREAM_QOS.reliability, durability=STREAM_QOS.durability)
         for topic in wanted:
-            connection = self._writer.add_connection(topic, graph.TOPIC_TYPES[topic], typestore)
+            connection = self._writer.add_connection(topic, types[topic], typestore)
             self.create_subscription(classes[topic], topic, self._writer_callback(connection),
                                      qos, raw=True)
         # wall time, so that checkpoints go on with use_sim_time and no /clock

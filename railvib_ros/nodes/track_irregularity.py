@@ -118,7 +118,8 @@ class TrackIrregularityNode(Node):
         self._lead_samples = int(values['lead_s'] * self._rate_hz)
         self._total_samples = (int(round(values['duration_s'] * self._rate_hz))
                                if values['duration_s'] > 0 else None)
-        self._publisher = stream_publisher(self, Float64MultiArray, graph.IRREGULARITY_TOPIC)
+        self._publisher = stream_publisher(self, Float64MultiArray,
+                                           graph.relative(graph.IRREGULARITY_TOPIC))
         self._gate = ReadinessGate(self, self._publisher, values['wait_for_nodes'] or ())
         self._missing: list[str] = []
         self._wait_began = time.monotonic()

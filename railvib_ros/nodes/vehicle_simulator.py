@@ -165,7 +165,8 @@ class VehicleSimulatorNode(Node):
         self._stop = threading.Event()
         self._counters = LoopCounters()
         self._make_publishers(values)
-        self.create_subscription(Float64MultiArray, graph.IRREGULARITY_TOPIC, self._on_chunk,
+        self.create_subscription(Float64MultiArray, graph.relative(graph.IRREGULARITY_TOPIC),
+                                 self._on_chunk,
                                  STREAM_QOS)
         numeric_forms = numeric_forms_of(self._specs)
 
@@ -192,7 +193,8 @@ class VehicleSimulatorNode(Node):
             f'{values["pacing"]} pacing')
 
     def _make_publishers(self, values: dict) -> None:
-        self._step_publisher = stream_publisher(self, Float64MultiArray, graph.STEP_TOPIC)
+        self._step_publisher = stream_publisher(self, Float64MultiArray,
+                                                graph.relative(graph.STEP_TOPIC))
         self._step_message = Float64MultiArray()
         self._step_message.layout.dim = [
             MultiArrayDimension(label=FIELDS_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)]
@@ -201,7 +203,8 @@ class VehicleSimulatorNode(Node):
         self._step_ns = int(round(self._step_s * 1e9))
         self._stamp = Time()
         self._clock_message = ClockMessage(clock=self._stamp)
-        self._status_publisher = self.create_publisher(String, graph.STATUS_TOPIC, 10)
+        self._status_publisher = self.create_publisher(
+            String, graph.relative(graph.STATUS_TOPIC), 10)
         self._diagnostics = DiagnosticsPublisher(self)
         self._last_status: dict | None = None
         self._clock_publisher = (self.create_publisher(ClockMessage, graph.CLOCK_TOPIC,
@@ -218,9 +221,11 @@ class VehicleSimulatorNode(Node):
                 force.header.frame_id = wheel
                 force.header.stamp = self._stamp
                 self._wheel_publishers.append((
-                    stream_publisher(self, AccelStamped, graph.hub_acceleration_topic(wheel)),
+                    stream_publisher(self, AccelStamped,
+                                     graph.relative(graph.hub_acceleration_topic(wheel))),
                     accel,
-                    stream_publisher(self, WrenchStamped, graph.contact_force_topic(wheel)),
+                    stream_publisher(self, WrenchStamped,
+                                     graph.relative(graph.contact_force_topic(wheel))),
                     force))
                 self._output_publishers += [self._wheel_publishers[-1][0],
                                             self._wheel_publishers[-1][2]]

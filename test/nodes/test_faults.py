@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
-from ruamel.yaml import YAML
 
 from railvib_ros import graph
 from railvib_ros.analysis.bag import read_step_records
@@ -28,17 +27,6 @@ LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahe
 START_RUNS = 10  # per start order
 STREAM_S, RATE_HZ, CHUNK = 0.3, 1000, 10  # the default preset's rate, nodes.yaml's chunk
 STEPS = int(STREAM_S * RATE_HZ) - LOOKAHEAD  # the last samples are look-ahead only
-
-
-def _recorded_counts(bag: Path) -> dict[str, int]:
-    """Messages per topic in the recorder's current metadata.yaml (rewritten every 1 s)."""
-    try:
-        text = (bag / 'metadata.yaml').read_text(encoding='utf-8')
-    except OSError:
-        return {}
-    information = YAML(typ='safe').load(text)['rosbag2_bagfile_information']
-    return {entry['topic_metadata']['name']: entry['message_count']
-            for entry in information['topics_with_message_count']}
 
 
 def _wait_until(condition, timeout_s: float) -> None:
@@ -58,7 +46,8 @@ def _first_stream_sample(bag: Path) -> list[int]:
 
 @pytest.mark.parametrize('order', list(itertools.permutations((RECORDER, SIM, TRACK))),
                          ids='-'.join)
-def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(tmp_path, order):
+def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(
+        tmp_path, order, recorded_counts):
     # the handshake (railvib_ros.readiness): the generator streams once the simulator and the
     # recorder are matched with it and with each other, whoever starts first
     full_run = graph.FULL_RUN_PARAMETERS
@@ -70,8 +59,8 @@ def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(tmp_
         with GraphRunner(log_dir=tmp_path / f'logs{run}') as runner:
             for name in order:  # no wait between the starts
                 runner.start(name, parameters=parameters[name])
-            _wait_until(lambda: _recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= STEPS
-                        and _recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 30,
+            _wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= STEPS
+                        and recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 30,
                         timeout_s=60.0)
             assert runner.stop() == {RECORDER: 0, SIM: 0, TRACK: 0}, run
         records = read_step_records(bag)
