@@ -9,8 +9,9 @@ it; above :data:`TRANSIENT_FACTOR` times that the change is reported.
 """
 from __future__ import annotations
 
-import collections
 from dataclasses import dataclass
+
+import numpy as np
 
 __all__ = ['HISTORY_S', 'SETTLE_S', 'TRANSIENT_FACTOR', 'Transient', 'TransientWatch']
 
@@ -39,31 +40,37 @@ class Transient:
 
 
 class TransientWatch:
-    """Per-step peaks in, a :class:`Transient` out when a change's window closes above bound."""
+    """Per-step hub accelerations in, a :class:`Transient` out when a change's window closes
+    above bound.
 
-    def __init__(self, *, step_s: float) -> None:
-        """``step_s``: the output step (s) the peaks come at."""
+    Between changes a step costs one row write into a ring of the last :data:`HISTORY_S` (the
+    1 kHz path); the peaks are taken only when a change comes and while its window is open.
+    """
+
+    def __init__(self, *, step_s: float, wheels: int = 8) -> None:
+        """``step_s``: the output step (s) the accelerations come at, ``wheels`` per step."""
         self._step_s = step_s
-        self._history: collections.deque = collections.deque(
-            maxlen=max(1, int(round(HISTORY_S / step_s))))
+        self._history = np.zeros((max(1, int(round(HISTORY_S / step_s))), wheels))
+        self._next = 0       # ring position of the next row
         self._reference = 0.0
         self._peak = 0.0
-        self._left = 0  # steps of the open window still to come
+        self._left = 0       # steps of the open window still to come
 
     def change(self, ramp_s: float) -> None:
         """A change takes effect now, spread over ``ramp_s``; (re)open the window."""
         if not self._left:  # a change inside an open window extends it, same reference
-            self._reference = max(self._history, default=0.0)
+            self._reference = float(np.abs(self._history).max())
             self._peak = 0.0
         self._left = int(round((ramp_s + SETTLE_S) / self._step_s))
 
-    def observe(self, peak_m_per_s2: float) -> Transient | None:
-        """Feed one step's peak |hub acceleration| (m/s²); a Transient when a window closes
-        above ``max(TRANSIENT_FACTOR × reference, FLOOR_M_PER_S2)``."""
+    def observe(self, hub_acceleration_m_per_s2: np.ndarray) -> Transient | None:
+        """Feed one step's hub accelerations (m/s²); a Transient when a window closes above
+        ``max(TRANSIENT_FACTOR × reference, FLOOR_M_PER_S2)``."""
         if not self._left:
-            self._history.append(peak_m_per_s2)
+            self._history[self._next] = hub_acceleration_m_per_s2
+            self._next = (self._next + 1) % len(self._history)
             return None
-        self._peak = max(self._peak, peak_m_per_s2)
+        self._peak = max(self._peak, float(np.abs(hub_acceleration_m_per_s2).max()))
         self._left -= 1
         if self._left or self._peak <= max(TRANSIENT_FACTOR * self._reference, FLOOR_M_PER_S2):
             return None

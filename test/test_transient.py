@@ -2,7 +2,6 @@
 running peak before it several times over; the offline model gives the transients."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from railvib_ros.model.presets import load_vehicle_config
@@ -35,7 +34,7 @@ def _watched_run(before_n_per_m: float, after_n_per_m: float, ramp_s: float):
             watch.change(ramp_s)
         result = simulator.push(heights)
         if result is not None:
-            transient = watch.observe(float(np.abs(result.hub_acceleration_m_per_s2).max()))
+            transient = watch.observe(result.hub_acceleration_m_per_s2)
             found += [transient] if transient else []
     return found
 

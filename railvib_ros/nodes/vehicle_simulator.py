@@ -381,7 +381,7 @@ class VehicleSimulatorNode(Node):
                       bridged=step.bridged, run_id=self._run_id)
         # the record array is the message's data buffer (filled in place above)
         self._step_publisher.publish(self._step_message)
-        transient = self._transients.observe(float(np.abs(result.hub_acceleration_m_per_s2).max()))
+        transient = self._transients.observe(result.hub_acceleration_m_per_s2)
         if transient is not None:
             self._counters.change_transients += 1
             self.get_logger().warning(
