@@ -33,13 +33,12 @@ from typing import Any
 
 import numpy as np
 from rosbags.highlevel import AnyReader
-from ruamel.yaml import YAML
 
 from railvib_ros import graph
 from railvib_ros.graph_runner import GraphRunner
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.recording import repair_bag
+from railvib_ros.recording import recorded_counts, repair_bag
 from railvib_ros.step_record import decode_records
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
@@ -88,13 +87,7 @@ class StepProbe:
 
 def recorded_steps(bag: Path) -> int:
     """Step messages in the recorder's current metadata.yaml (kept current every 1 s)."""
-    try:
-        information = YAML(typ='safe').load((bag / 'metadata.yaml').read_text())[
-            'rosbag2_bagfile_information']
-    except (OSError, TypeError, KeyError):
-        return 0
-    return sum(entry['message_count'] for entry in information['topics_with_message_count']
-               if entry['topic_metadata']['name'] == graph.STEP_TOPIC)
+    return recorded_counts(bag).get(graph.STEP_TOPIC, 0)
 
 
 def wait_for(condition: Any, timeout_s: float) -> None:

@@ -218,10 +218,11 @@ class StreamMonitor:
                 f'sample spacing {spacing_m:.6g} m, the stream\'s is {self._spacing_m:.6g} m '
                 '(a speed change at once)'))
         self._candidate = None
-        bridge = self._bridge(chunk.rows, missing)
-        self.counters.missing_samples += missing
-        self.counters.bridged_samples += missing
-        samples = np.vstack([bridge, self._flagged(chunk.rows, 0.0)])
+        samples = self._flagged(chunk.rows, 0.0)
+        if missing:
+            samples = np.vstack([self._bridge(chunk.rows, missing), samples])
+            self.counters.missing_samples += missing
+            self.counters.bridged_samples += missing
         self._advance(chunk)
         return CheckedChunk(Verdict.GAP if missing else Verdict.ACCEPTED, samples,
                             reason=f'{missing} samples bridged' if missing else '')
@@ -263,12 +264,10 @@ class StreamMonitor:
             self._tail is not None) else rows[-BRIDGE_CONTEXT:].copy()
 
     def _bridge(self, after: np.ndarray, missing: int) -> np.ndarray:
-        """``missing`` samples between the last ones and the rows ``after`` the gap: positions
-        on the straight line, heights of least squared third difference."""
+        """``missing`` (> 0) samples between the last ones and the rows ``after`` the gap:
+        positions on the straight line, heights of least squared third difference."""
         weights = (np.arange(1, missing + 1) / (missing + 1))[:, None]
         bridge = self._last + weights * (after[0] - self._last)
-        if not missing:
-            return self._flagged(bridge, 1.0)
         before, after = self._tail, after[:BRIDGE_CONTEXT]
         count = len(before) + missing + len(after)
         if count >= 4:

@@ -31,7 +31,7 @@ from ruamel.yaml import YAML, YAMLError
 from railvib_ros.errors import InputFileError
 from railvib_ros.recording.writer import STORAGES
 
-__all__ = ['repair_bag', 'RepairReport']
+__all__ = ['recorded_counts', 'repair_bag', 'RepairReport']
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_DATA_END = 0x02, 3, 4, 5, 6, 0x0F
@@ -77,14 +77,14 @@ def repair_bag(path: Path) -> RepairReport:
     if storage == 'mcap':
         if _mcap_complete(file) and hashes is not None:
             return RepairReport(path=path, storage=storage, repaired=False,
-                                message_counts=_counts(path), discarded_bytes=0)
+                                message_counts=recorded_counts(path), discarded_bytes=0)
         with file.open('rb') as stream:
             topics, messages, end = _salvage_mcap(stream)
         discarded = file.stat().st_size - end
     else:
         if not Path(f'{file}-wal').exists() and hashes is not None and _sqlite_closed(file):
             return RepairReport(path=path, storage=storage, repaired=False,
-                                message_counts=_counts(path), discarded_bytes=0)
+                                message_counts=recorded_counts(path), discarded_bytes=0)
         topics, messages = _salvage_sqlite(file)
         discarded = 0
     counts = _rewrite(path, file, storage, topics, messages, hashes or {})
@@ -92,7 +92,9 @@ def repair_bag(path: Path) -> RepairReport:
                         discarded_bytes=discarded)
 
 
-def _counts(path: Path) -> dict[str, int]:
+def recorded_counts(path: Path) -> dict[str, int]:
+    """Messages per topic that the bag directory's ``metadata.yaml`` lists ({} if it has none):
+    of a running :class:`~railvib_ros.recording.CrashSafeWriter`, what it has put on disk."""
     information = _metadata(path / 'metadata.yaml') or {}
     return {entry['topic_metadata']['name']: int(entry['message_count'])
             for entry in information.get('topics_with_message_count', [])}

@@ -175,20 +175,9 @@ def offline() -> Callable[..., RunResult]:
     return offline_run
 
 
-def _recorded_counts(bag) -> dict[str, int]:
-    """Messages per topic in a recorder's current metadata.yaml (rewritten every 1 s)."""
-    from ruamel.yaml import YAML
-
-    try:
-        text = (bag / 'metadata.yaml').read_text(encoding='utf-8')
-    except OSError:
-        return {}
-    information = YAML(typ='safe').load(text)['rosbag2_bagfile_information']
-    return {entry['topic_metadata']['name']: entry['message_count']
-            for entry in information['topics_with_message_count']}
-
-
 @pytest.fixture
 def recorded_counts() -> Callable[..., dict[str, int]]:
     """Messages per topic a running recorder has put on disk: ``recorded_counts(bag_path)``."""
-    return _recorded_counts
+    from railvib_ros.recording import recorded_counts as counts
+
+    return counts
