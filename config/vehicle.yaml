@@ -85,6 +85,33 @@ presets:
     poisson_ratio: 0.3
     sweep_ks3_scale: 1000.0         # Table 2 read as kN/m
 
+# The track under each wheel (CLI --track-support, simulator parameter track_support): lumped
+# masses from the rail down, each on a spring-damper to the next, the last on the ground; they
+# move with the wheel, and the contact acts between hub and rail mass. What each can and cannot
+# predict: docs/model.md, "Track supports". Layers are per wheel, or per rail seat with
+# `spread` (then lumped over the length 2/β that carries a wheel load: model/track_support.py).
+default_track_support: rigid
+track_supports:
+  # the paper's: the rail is only an input (no track mass, no P2 force)
+  rigid: {layers: []}
+  # the equivalent track per wheel of the P2 formula of Jenkins et al. (1974), "The effect of
+  # track and vehicle parameters on wheel/rail vertical dynamic forces", Railway Engineering
+  # Journal 3(1), 2-16: the values quoted with it for rail on concrete sleepers
+  jenkins_1974:
+    layers:
+      - {name: track, mass_kg: 245.0, stiffness_n_per_m: 1.5e+8, damping_n_s_per_m: 5.54e+4}
+  # ballasted track per rail seat of Zhai, Wang & Lin (2004), "Modelling and experiment of
+  # railway ballast vibrations", J. Sound Vib. 270, 673-683 (doi:10.1016/S0022-460X(03)00186-X):
+  # 60 kg/m rail (60.64 kg/m over the 0.6 m bay), pad, half sleeper, ballast block, subgrade.
+  # Lumped under a wheel: 2.89 seats, 81 MN/m static (`model_info --track-support zhai_2004`)
+  zhai_2004:
+    spread: {sleeper_spacing_m: 0.6, rail_bending_stiffness_n_m2: 6.624e+6}  # E·I of the rail
+    # each layer's spring-damper is the one below it: rail pad, ballast, subgrade
+    layers:
+      - {name: rail, mass_kg: 36.384, stiffness_n_per_m: 6.5e+7, damping_n_s_per_m: 7.5e+4}
+      - {name: sleeper, mass_kg: 125.5, stiffness_n_per_m: 1.3775e+8, damping_n_s_per_m: 5.88e+4}
+      - {name: ballast, mass_kg: 531.4, stiffness_n_per_m: 7.75e+7, damping_n_s_per_m: 3.115e+4}
+
 # How the model is integrated. Shared by the offline CLI and the simulator node. The defaults
 # are the accurate ones: the rail continued between its samples by a quintic spline (C⁴,
 # 7 samples of look-ahead) and integrated exactly; see docs/model.md, "Measured accuracy".

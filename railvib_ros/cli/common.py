@@ -34,9 +34,11 @@ def run_cli(name: str, body: Callable[[argparse.Namespace], int],
 
 
 def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--config`` and ``--preset`` (vehicle.yaml and a preset name)."""
+    """Add ``--config``, ``--preset`` and ``--track-support`` (vehicle.yaml and names in it)."""
     parser.add_argument('--config', help='vehicle YAML file (default: the package\'s own)')
     parser.add_argument('--preset', help='vehicle preset name (default: default_preset)')
+    parser.add_argument('--track-support', help='the track under each wheel, a name of '
+                        'track_supports (default: default_track_support, a rigid track)')
 
 
 def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,7 +66,8 @@ def simulation_from_arguments(arguments: argparse.Namespace) -> tuple[
         ConfigError: for a bad config file, preset or override.
     """
     config = load_vehicle_config(arguments.config)
-    params = config.preset(arguments.preset).with_elastic_layer(
+    params = config.preset(arguments.preset,
+                           track_support=arguments.track_support).with_elastic_layer(
         stiffness_n_per_m=arguments.ks3, damping_n_s_per_m=arguments.cs3)
     if params.elastic_layer_stiffness_n_per_m <= 0 or params.elastic_layer_damping_n_s_per_m < 0:
         raise ConfigError('--ks3 must be > 0 and --cs3 >= 0')

@@ -17,7 +17,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from railvib_ros.errors import ParameterRangeError
-from railvib_ros.model.assembly import assemble, DOF_COUNT, WHEEL_NAMES
+from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.filterbank import run_filter_banks
 from railvib_ros.model.integrator import linear_propagator, WHEEL_COUNT
 from railvib_ros.model.parameters import (
@@ -107,7 +107,7 @@ def run_batch(params: VehicleParameters, settings: SimulationSettings,
             linear_output_matrix(run_params, matrices, propagator), per_step))
     count = rail.shape[0]
     # every run from rest in static equilibrium on the level rail before the first sample
-    outputs, _ = run_filter_banks(banks, np.zeros((stiffness.size, 3 * DOF_COUNT)),
+    outputs, _ = run_filter_banks(banks, np.zeros((stiffness.size, 3 * matrices.dof_count)),
                                   _run_samples(rail, reconstruction), count)
     static_load = matrices.contact.static_load_n
     force = static_load + outputs[:, :, WHEEL_COUNT:2 * WHEEL_COUNT]

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
-from railvib_ros.model.assembly import DOF_COUNT, HUB_DOFS, SystemMatrices
+from railvib_ros.model.assembly import SystemMatrices
 from railvib_ros.model.integrator import polynomial_hold_transition
 from railvib_ros.model.reconstruction import ReconstructionKernel
 
@@ -37,8 +37,6 @@ __all__ = ['HertzStepper', 'HertzStep']
 
 MAX_LEVEL = 6                   # 64 sub-steps per input interval (15.6 µs at 1 kHz input)
 _NEWTON_TOLERANCE_M = 1e-11     # hub displacement residual: 15 mN of contact force
-# the hub DOFs are the last 8 (assembly.DOF_NAMES): a slice is a view, cheaper than indexing
-_HUBS = slice(int(HUB_DOFS[0]), int(HUB_DOFS[-1]) + 1)
 _NEWTON_ITERATIONS = 50
 
 
@@ -46,7 +44,7 @@ _NEWTON_ITERATIONS = 50
 class HertzStep:
     """Outputs at the end of one output step."""
 
-    state: np.ndarray           # [q, q̇, q̈] (75)
+    state: np.ndarray           # [q, q̇, q̈] (3n)
     force_n: np.ndarray         # total contact forces (8, ≥ 0)
     lost: np.ndarray            # True where the wheel is off the rail
     rail_m: np.ndarray          # the rail heights at the step end (8, m)
@@ -63,7 +61,8 @@ class _Level:
 
 
 class HertzStepper:
-    """Steps the 25-DOF model with nonlinear Hertz contact (see the module docstring).
+    """Steps the model (25 DOFs and any track support) with nonlinear Hertz contact (see the
+    module docstring).
 
     Args:
         matrices: the assembled system.
@@ -84,10 +83,12 @@ class HertzStepper:
         self._inverse_mass = 1.0 / np.diag(matrices.mass)
         selection = matrices.contact_selection
         load = np.hstack([self._k_h * selection.T, selection.T])     # rail (8), g (8)
+        # S over [q, q̇]: the hubs' displacements over the rail masses under them
+        self._selection = np.hstack([selection, np.zeros_like(selection)])
         self._levels = [self._level(load, interval_s, level) for level in range(MAX_LEVEL + 1)]
         self._level_now = 0
         self._substeps = 0
-        self._identity = np.eye(HUB_DOFS.size)
+        self._identity = np.eye(selection.shape[0])
 
     def _level(self, load: np.ndarray, interval_s: float, level: int) -> _Level:
         m = self._matrices
@@ -95,27 +96,28 @@ class HertzStepper:
         degree = self._rail.degree
         transition, gammas = polynomial_hold_transition(
             m.mass, m.stiffness, m.damping, load, interval_s / count, max(degree, 1))
-        wheels = HUB_DOFS.size
-        rail_gammas = gammas[:degree + 1, :2 * DOF_COUNT, :wheels]    # (q, 50, 8)
-        g_start = gammas[0, :2 * DOF_COUNT, wheels:]
-        g_slope = gammas[1, :2 * DOF_COUNT, wheels:]
+        wheels = m.contact_selection.shape[0]
+        dofs = m.dof_count
+        rail_gammas = gammas[:degree + 1, :2 * dofs, :wheels]    # (q, 50, 8)
+        g_start = gammas[0, :2 * dofs, wheels:]
+        g_slope = gammas[1, :2 * dofs, wheels:]
         # sub-step j of n covers s = (j + σ)/n: r = Σ_p u_p ((j + σ)/n)^p = Σ_q σ^q (T_j u)_q
         powers = np.arange(degree + 1)
-        from_rail = np.empty((count, 2 * DOF_COUNT, (degree + 1) * wheels))
+        from_rail = np.empty((count, 2 * dofs, (degree + 1) * wheels))
         for index in range(count):
             shift = np.array([[math.comb(p, q) * index ** (p - q) / count ** p if p >= q else 0.0
                                for p in powers] for q in powers])               # T_j[q, p]
             from_rail[index] = np.einsum('qsm,qp->spm', rail_gammas, shift).reshape(
-                2 * DOF_COUNT, -1)
+                2 * dofs, -1)
         from_end = g_slope
-        phi = np.broadcast_to(transition[:2 * DOF_COUNT, :2 * DOF_COUNT],
-                              (count, 2 * DOF_COUNT, 2 * DOF_COUNT))
+        phi = np.broadcast_to(transition[:2 * dofs, :2 * dofs],
+                              (count, 2 * dofs, 2 * dofs))
         from_start = np.broadcast_to(g_start - g_slope, (count,) + g_start.shape)
         return _Level(linear_step=np.ascontiguousarray(np.concatenate(
                           [phi, from_rail, from_start], axis=2)),
                       from_end=from_end,
                       end_powers=((np.arange(1, count + 1) / count)[:, None] ** powers),
-                      hub_from_end=np.ascontiguousarray(from_end[HUB_DOFS]))
+                      hub_from_end=np.ascontiguousarray(self._selection @ from_end))
 
     def remainder_n(self, compression_m: np.ndarray) -> np.ndarray:
         """g(δ) = P(δ) − P0 − k_H(δ − δ0) (N)."""
@@ -125,7 +127,7 @@ class HertzStepper:
 
     def step(self, state: np.ndarray, start_rail_m: np.ndarray,
              window: np.ndarray) -> HertzStep:
-        """Advance ``state`` (75) over one output step on the step's rail-sample window.
+        """Advance ``state`` (3n) over one output step on the step's rail-sample window.
 
         Args:
             state: [q, q̇, q̈] at the step start.
@@ -135,25 +137,26 @@ class HertzStepper:
         coefficients = self._rail.coefficients.T                     # (degree + 1, window)
         polynomials = [coefficients @ window[index:index + self._rail.window]
                        for index in range(self._intervals)]
-        start = state[:2 * DOF_COUNT]
+        dofs = self._matrices.dof_count
+        start = state[:2 * dofs]
         level = self._level_now
         while True:
             coarse, coarse_count = self._run(level, start, start_rail_m, polynomials)
             fine, fine_count = self._run(level + 1, start, start_rail_m, polynomials)
             self._substeps += coarse_count + fine_count
-            estimate_n = self._k_h * float(np.abs(fine[_HUBS] - coarse[_HUBS]).max())
+            estimate_n = self._k_h * float(np.abs(self._selection @ (fine - coarse)).max())
             if estimate_n <= self._tolerance_n or level + 1 == MAX_LEVEL:
                 break
             level = min(level + 2, MAX_LEVEL - 1)
         self._level_now = max(level - 1, 0)
         x = fine + (fine - coarse) / 3.0
         end_rail = polynomials[-1].sum(axis=0)                      # r at s = 1
-        compression = self._contact.static_compression_m + end_rail - x[HUB_DOFS]
+        compression = self._contact.static_compression_m + end_rail - self._selection @ x
         force = self._contact.force_n(compression)
         m = self._matrices
         accel = self._inverse_mass * (m.contact_selection.T @ (force - self._contact.static_load_n)
-                                      - m.suspension_stiffness @ x[:DOF_COUNT]
-                                      - m.damping @ x[DOF_COUNT:])
+                                      - m.suspension_stiffness @ x[:dofs]
+                                      - m.damping @ x[dofs:])
         return HertzStep(state=np.concatenate([x, accel]), force_n=force,
                          lost=compression <= 0.0, rail_m=end_rail)
 
@@ -171,21 +174,22 @@ class HertzStepper:
         offset0 = contact.static_compression_m
         static_load = contact.static_load_n
         k_h = self._k_h
-        hubs = _HUBS
+        selection = self._selection
+        dofs = self._matrices.dof_count
         identity = self._identity
         flat_size = polynomials[0].size
-        operand = np.empty(2 * DOF_COUNT + flat_size + identity.shape[0])
+        operand = np.empty(2 * dofs + flat_size + identity.shape[0])
         x = start
-        operand[2 * DOF_COUNT + flat_size:] = self.remainder_n(offset0 + start_rail_m - x[hubs])
+        operand[2 * dofs + flat_size:] = self.remainder_n(offset0 + start_rail_m - selection @ x)
         substeps = level.linear_step.shape[0]
         for polynomial in polynomials:
-            operand[2 * DOF_COUNT:2 * DOF_COUNT + flat_size] = polynomial.ravel()
+            operand[2 * dofs:2 * dofs + flat_size] = polynomial.ravel()
             ends = offset0 + level.end_powers @ polynomial               # δ0 + r at the ends
             for index in range(substeps):
-                operand[:2 * DOF_COUNT] = x
+                operand[:2 * dofs] = x
                 linear = level.linear_step[index] @ operand
-                hub_linear = linear[hubs]
-                remainder = operand[2 * DOF_COUNT + flat_size:]
+                hub_linear = selection @ linear
+                remainder = operand[2 * dofs + flat_size:]
                 hub = hub_linear + level.hub_from_end @ remainder
                 offset = ends[index]
                 for _ in range(_NEWTON_ITERATIONS):
@@ -201,5 +205,5 @@ class HertzStepper:
                 else:
                     raise RuntimeError('Hertz contact: Newton did not converge')
                 x = linear + level.from_end @ remainder
-                operand[2 * DOF_COUNT + flat_size:] = remainder
+                operand[2 * dofs + flat_size:] = remainder
         return x, len(polynomials) * substeps

@@ -9,7 +9,8 @@ from railvib_ros.config import Field, in_range, non_negative, one_of, positive
 from railvib_ros.model.reconstruction import Reconstruction
 
 __all__ = ['ContactModel', 'Integrator', 'SIMULATION_SCHEMA', 'SimulationSettings',
-           'VEHICLE_SCHEMA', 'VehicleParameters']
+           'TRACK_LAYER_SCHEMA', 'TrackLayer', 'TrackSupport', 'VEHICLE_SCHEMA',
+           'VehicleParameters']
 
 
 class ContactModel(str, enum.Enum):
@@ -27,11 +28,32 @@ class Integrator(str, enum.Enum):
 
 
 @dataclass(frozen=True)
+class TrackLayer:
+    """One lumped mass of the track under a wheel, on the spring-damper below it."""
+
+    name: str
+    mass_kg: float
+    stiffness_n_per_m: float
+    damping_n_s_per_m: float
+
+
+@dataclass(frozen=True)
+class TrackSupport:
+    """The track under each wheel: lumped masses from the rail down, each on a spring-damper
+    to the next and the last to the ground, moving with the wheel (no rail bending, no
+    sleeper passing). The wheel-rail contact acts between the hub and the first mass."""
+
+    name: str
+    layers: tuple[TrackLayer, ...]
+
+
+@dataclass(frozen=True)
 class VehicleParameters:
     """Masses, suspension, elastic layer, geometry and contact material of one vehicle.
 
     Stiffness and damping values are per element (one spring / damper): 4 secondary, 8 primary,
-    8 elastic layers. Lateral arms are distances from the track centre line.
+    8 elastic layers. Lateral arms are distances from the track centre line. ``track_support``
+    is the track under each wheel; ``None`` is the paper's rigid track (the rail only an input).
     """
 
     gravity_m_per_s2: float
@@ -60,17 +82,19 @@ class VehicleParameters:
     youngs_modulus_pa: float
     poisson_ratio: float
     sweep_ks3_scale: float
+    track_support: TrackSupport | None = None
 
     def with_elastic_layer(
         self, *, stiffness_n_per_m: float | None = None, damping_n_s_per_m: float | None = None,
     ) -> VehicleParameters:
         """Return a copy with a new elastic-layer stiffness and/or damping."""
-        changes: dict[str, float] = {}
-        if stiffness_n_per_m is not None:
-            changes['elastic_layer_stiffness_n_per_m'] = float(stiffness_n_per_m)
-        if damping_n_s_per_m is not None:
-            changes['elastic_layer_damping_n_s_per_m'] = float(damping_n_s_per_m)
-        return dataclasses.replace(self, **changes)
+        return dataclasses.replace(
+            self, elastic_layer_stiffness_n_per_m=float(
+                self.elastic_layer_stiffness_n_per_m if stiffness_n_per_m is None
+                else stiffness_n_per_m),
+            elastic_layer_damping_n_s_per_m=float(
+                self.elastic_layer_damping_n_s_per_m if damping_n_s_per_m is None
+                else damping_n_s_per_m))
 
 
 @dataclass(frozen=True)
@@ -98,9 +122,16 @@ _NON_NEGATIVE_KEYS = ('primary_damping_n_s_per_m', 'secondary_damping_n_s_per_m'
 
 VEHICLE_SCHEMA: dict[str, Field] = {
     field.name: Field(float, non_negative if field.name in _NON_NEGATIVE_KEYS else positive)
-    for field in dataclasses.fields(VehicleParameters)
+    for field in dataclasses.fields(VehicleParameters) if field.name != 'track_support'
 }
 VEHICLE_SCHEMA['poisson_ratio'] = Field(float, in_range(0.0, 0.4999))
+
+TRACK_LAYER_SCHEMA: dict[str, Field] = {
+    'name': Field(str),
+    'mass_kg': Field(float, positive),
+    'stiffness_n_per_m': Field(float, positive),
+    'damping_n_s_per_m': Field(float, non_negative),
+}
 
 SIMULATION_SCHEMA: dict[str, Field] = {
     'output_step_s': Field(float, in_range(1e-5, 0.01)),

@@ -7,24 +7,30 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from railvib_ros.config import load_preset_file, pick_preset, validate
+from railvib_ros.config import (
+    check_keys, Field, load_preset_file, pick_preset, positive, validate)
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import static_equilibrium
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, Reconstruction, SIMULATION_SCHEMA, SimulationSettings,
-    VEHICLE_SCHEMA, VehicleParameters)
+    TRACK_LAYER_SCHEMA, TrackLayer, TrackSupport, VEHICLE_SCHEMA, VehicleParameters)
+from railvib_ros.model.track_support import spread_over_rail_seats
 
 __all__ = ['load_vehicle_config', 'logger', 'static_deflection_warning', 'VEHICLE_FILE',
            'VehicleConfig']
 
 VEHICLE_FILE = 'vehicle.yaml'
-_TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'simulation', 'schemes')
+_TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'default_track_support',
+             'track_supports', 'simulation', 'schemes')
+_SPREAD_SCHEMA = {'sleeper_spacing_m': Field(float, positive),
+                  'rail_bending_stiffness_n_m2': Field(float, positive)}
 logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
 class VehicleConfig:
-    """Everything in ``vehicle.yaml``: presets, the default, Table 2 and the settings."""
+    """Everything in ``vehicle.yaml``: presets, track supports, their defaults, Table 2 and
+    the settings. A rigid track is the support ``None``."""
 
     source: Path
     presets: dict[str, VehicleParameters]
@@ -32,6 +38,20 @@ class VehicleConfig:
     table2_ks3_n_per_m: tuple[float, ...]
     simulation: SimulationSettings
     schemes: dict[str, SimulationSettings]
+    track_supports: dict[str, TrackSupport | None]
+    default_track_support: str
+
+    def track_support(self, name: str | None) -> TrackSupport | None:
+        """The named track support (the default when empty); ``None`` for a rigid track.
+
+        Raises:
+            ConfigError: for an unknown name, listing the known ones.
+        """
+        name = name or self.default_track_support
+        if name not in self.track_supports:
+            raise ConfigError(f'{self.source}: track_supports: unknown track support {name!r} '
+                              f'(known: {", ".join(sorted(self.track_supports))})')
+        return self.track_supports[name]
 
     def scheme(self, name: str | None) -> SimulationSettings:
         """Settings of the named scheme (``simulation`` with its overrides), or the defaults.
@@ -73,17 +93,20 @@ class VehicleConfig:
                                       f'{", ".join(v.value for v in kind)})') from None
         return dataclasses.replace(settings, **changes)
 
-    def preset(self, name: str | None = None) -> VehicleParameters:
-        """Return preset ``name`` (the default preset when ``None``).
+    def preset(self, name: str | None = None, *,
+               track_support: str | None = None) -> VehicleParameters:
+        """Return preset ``name`` (the default preset when ``None``) on ``track_support``
+        (the default support when ``None``).
 
         A preset whose static deflection is absurd is returned with a logged warning that
         says why (see :func:`static_deflection_warning`).
 
         Raises:
-            ConfigError: for an unknown name, listing the known ones.
+            ConfigError: for an unknown name or support, listing the known ones.
         """
         name, params = pick_preset(self.presets, name, default=self.default_preset,
                                    source=self.source)
+        params = dataclasses.replace(params, track_support=self.track_support(track_support))
         warning = static_deflection_warning(params, self.simulation.absurd_static_deflection_m)
         if warning:
             logger.warning('%s: preset %s: %s', self.source, name, warning)
@@ -115,13 +138,47 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
                        for v in table2)):
         raise ConfigError(f'{source}: table2_ks3_n_per_m: must be a list of numbers > 0')
+    supports = data['track_supports']
+    if not isinstance(supports, dict) or not supports:
+        raise ConfigError(f'{source}: track_supports: must be a non-empty mapping of names')
     config = VehicleConfig(source=source, presets=presets,
                            default_preset=str(data['default_preset']),
                            table2_ks3_n_per_m=tuple(float(v) for v in table2),
-                           simulation=settings, schemes=schemes)
+                           simulation=settings, schemes=schemes,
+                           track_supports={str(name): _track_support(
+                               str(name), values, f'{source}: track_supports.{name}')
+                               for name, values in supports.items()},
+                           default_track_support=str(data['default_track_support']))
     if config.default_preset not in presets:
         raise ConfigError(f'{source}: default_preset: unknown preset {config.default_preset!r}')
+    if config.default_track_support not in config.track_supports:
+        raise ConfigError(f'{source}: default_track_support: unknown track support '
+                          f'{config.default_track_support!r}')
     return config
+
+
+def _track_support(name: str, values: object, source: str) -> TrackSupport | None:
+    """A ``track_supports`` entry: ``layers`` (per wheel, or per rail seat with ``spread``)."""
+    if not isinstance(values, dict):
+        raise ConfigError(f'{source}: must be a mapping with layers (and spread)')
+    check_keys(values, ('layers', 'spread') if 'spread' in values else ('layers',),
+               source=source)
+    if not isinstance(values['layers'], list):
+        raise ConfigError(f'{source}: layers: must be a list of layers, rail first')
+    layers = tuple(TrackLayer(**validate(layer, TRACK_LAYER_SCHEMA,
+                                         source=f'{source}: layers[{number}]'))
+                   for number, layer in enumerate(values['layers']))
+    layer_names = [layer.name for layer in layers]
+    if (len(set(layer_names)) < len(layer_names) or 'hub' in layer_names
+            or not all(n.isidentifier() for n in layer_names)):
+        raise ConfigError(f'{source}: layers: names must be distinct identifiers other than '
+                          f'hub, got {layer_names}')
+    if 'spread' in values:
+        spread = validate(values['spread'], _SPREAD_SCHEMA, source=f'{source}: spread')
+        if not layers:
+            raise ConfigError(f'{source}: spread: needs layers to spread')
+        return spread_over_rail_seats(name, layers, **spread)
+    return TrackSupport(name=name, layers=layers) if layers else None
 
 
 def _settings(values: object, source: str) -> SimulationSettings:

@@ -58,7 +58,7 @@ def steady_state_response(matrices: SystemMatrices, rail: MultiSineRail,
     """Steady-state hub accelerations and contact-force fluctuations on a multi-sine rail.
 
     For linear contact, M q̈ + C q̇ + K q = k_H Sᵀ r(t). Each frequency ω gives
-    (K − ω²M + iωC) Q = k_H Sᵀ A, the hub acceleration −ω² S Q and the contact force
+    (K − ω²M + iωC) Q = k_H Sᵀ A, the hub accelerations −ω² Q_hub and the contact force
     fluctuation P − P0 = k_H (A − S Q); the responses superpose.
 
     Returns:
@@ -70,14 +70,16 @@ def steady_state_response(matrices: SystemMatrices, rail: MultiSineRail,
     force = np.zeros_like(accel)
     for frequency, amplitudes in zip(rail.frequencies_hz, wheel_amplitudes):
         omega = 2.0 * np.pi * frequency
-        hub = _hub_solution(matrices, frequency, amplitudes)[HUB_DOFS]
+        solution = _dof_solution(matrices, frequency, amplitudes)
+        hub = solution[HUB_DOFS]
         carrier = np.exp(1j * omega * np.asarray(times_s))[:, None]
         accel += (-omega ** 2 * hub[None, :] * carrier).imag
-        force += (k_h * (amplitudes - hub)[None, :] * carrier).imag
+        force += (k_h * (amplitudes - matrices.contact_selection @ solution)[None, :]
+                  * carrier).imag
     return accel, force
 
 
-def _hub_solution(matrices: SystemMatrices, frequency_hz: float,
+def _dof_solution(matrices: SystemMatrices, frequency_hz: float,
                   amplitudes_m: np.ndarray) -> np.ndarray:
     """Complex DOF amplitudes Q of (K − ω²M + iωC) Q = k_H Sᵀ A."""
     omega = 2.0 * np.pi * frequency_hz
@@ -88,11 +90,11 @@ def _hub_solution(matrices: SystemMatrices, frequency_hz: float,
 
 def steady_state_motion(matrices: SystemMatrices, rail: MultiSineRail,
                         time_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """The 25 DOF displacements and velocities of the steady state at ``time_s``."""
+    """The DOF displacements and velocities of the steady state at ``time_s``."""
     displacement = np.zeros(matrices.mass.shape[0])
     velocity = np.zeros_like(displacement)
     for frequency, amplitudes in zip(rail.frequencies_hz, rail.wheel_amplitudes_m()):
-        phasor = _hub_solution(matrices, frequency, amplitudes) * np.exp(
+        phasor = _dof_solution(matrices, frequency, amplitudes) * np.exp(
             2j * np.pi * frequency * time_s)
         displacement += phasor.imag
         velocity += (2j * np.pi * frequency * phasor).imag

@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
 import numpy as np
 
 from railvib_ros.errors import ParameterRangeError
-from railvib_ros.model.assembly import (
-    assemble, DOF_COUNT, DOF_INDEX, HUB_DOFS, SystemMatrices)
+from railvib_ros.model.assembly import assemble, dof_names, DOF_INDEX, HUB_DOFS, SystemMatrices
 from railvib_ros.model.filterbank import modal_filter_bank, ModalFilterBank, run_filter_banks
 from railvib_ros.model.hertz import HertzStepper
 from railvib_ros.model.integrator import (
@@ -23,24 +23,41 @@ __all__ = ['CompiledModel', 'ElasticLayerPlan', 'floor_point_map', 'FLOOR_POINT_
            'linear_filter_bank', 'linear_output_matrix', 'ModelOutputs', 'OUTPUT_FIELDS',
            'RunResult', 'StepResult', 'VehicleSimulator']
 
-# the hubs are the last DOFs: their accelerations are a contiguous slice of the state
-_HUB_ACCEL = slice(2 * DOF_COUNT + int(HUB_DOFS[0]), 2 * DOF_COUNT + int(HUB_DOFS[-1]) + 1)
-_STATE = slice(0, 3 * DOF_COUNT)
-_END_RAIL = slice(3 * DOF_COUNT, 3 * DOF_COUNT + WHEEL_COUNT)
-_FORCE = slice(3 * DOF_COUNT + WHEEL_COUNT, 3 * DOF_COUNT + 2 * WHEEL_COUNT)
-_FLOOR = slice(3 * DOF_COUNT + 2 * WHEEL_COUNT, None)
 FLOOR_POINT_NAMES = ('car_floor_front', 'car_floor_centre', 'car_floor_rear')
-# the rows of the output matrix that a run returns per step: hub accelerations, contact-force
-# fluctuations, floor accelerations (in this order)
-_RUN_ROWS = np.r_[np.arange(3 * DOF_COUNT)[_HUB_ACCEL],
-                  np.arange(_FORCE.start, _FORCE.stop),
-                  3 * DOF_COUNT + 2 * WHEEL_COUNT + np.arange(len(FLOOR_POINT_NAMES))]
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where things are in the state X = [q, q̇, q̈] (3n) of an n-DOF system and in the rows
+    of its linear output matrix: the state, then the rail at the step end, the contact-force
+    fluctuations and the floor accelerations."""
+
+    dofs: int
+    hub_accel: slice        # the hubs' DOFs are contiguous (assembly.HUB_DOFS)
+    state: slice
+    end_rail: slice
+    force: slice
+    floor: slice
+    # the rows a run returns per step: hub accelerations, contact forces, floor accelerations
+    run_rows: np.ndarray
+
+
+@functools.lru_cache(maxsize=None)
+def _layout(dofs: int) -> _Layout:
+    state = 3 * dofs
+    hub_accel = slice(2 * dofs + int(HUB_DOFS[0]), 2 * dofs + int(HUB_DOFS[-1]) + 1)
+    force = slice(state + WHEEL_COUNT, state + 2 * WHEEL_COUNT)
+    return _Layout(dofs=dofs, hub_accel=hub_accel, state=slice(0, state),
+                   end_rail=slice(state, state + WHEEL_COUNT), force=force,
+                   floor=slice(state + 2 * WHEEL_COUNT, None),
+                   run_rows=np.r_[np.arange(state)[hub_accel], np.arange(force.start, force.stop),
+                                  force.stop + np.arange(len(FLOOR_POINT_NAMES))])
 
 
 def floor_point_map(params: VehicleParameters) -> np.ndarray:
-    """(3, 25) map from DOF accelerations to the car floor's vertical acceleration above the
+    """(3, n) map from DOF accelerations to the car floor's vertical acceleration above the
     front bogie pivot, the car centre and the rear bogie pivot (on the centre line)."""
-    rows = np.zeros((len(FLOOR_POINT_NAMES), DOF_COUNT))
+    rows = np.zeros((len(FLOOR_POINT_NAMES), len(dof_names(params))))
     for row, x in enumerate((params.bogie_half_spacing_m, 0.0, -params.bogie_half_spacing_m)):
         rows[row, DOF_INDEX['car_bounce']] = 1.0
         rows[row, DOF_INDEX['car_pitch']] = x
@@ -52,20 +69,28 @@ def linear_output_matrix(params: VehicleParameters, matrices: SystemMatrices,
     """[T | W] with rows appended for the rail at the step end, the contact-force
     fluctuations k_H·(r_end − z_hub) and the floor accelerations: on [X, window], one product
     gives all of a linear step's outputs."""
-    end_rows = np.hstack([np.zeros((WHEEL_COUNT, 3 * DOF_COUNT)),
+    n = matrices.dof_count
+    end_rows = np.hstack([np.zeros((WHEEL_COUNT, 3 * n)),
                           np.kron(linear.end_weights, np.eye(WHEEL_COUNT))])
     force_rows = matrices.contact.tangent_stiffness_n_per_m * (
-        end_rows - linear.step_matrix[HUB_DOFS])
-    floor_rows = floor_point_map(params) @ linear.step_matrix[2 * DOF_COUNT:]
+        end_rows - matrices.contact_selection @ linear.step_matrix[:n])
+    floor_rows = floor_point_map(params) @ linear.step_matrix[2 * n:3 * n]
     return np.vstack([linear.step_matrix, end_rows, force_rows, floor_rows])
+
+
+def _dofs_of(output_matrix: np.ndarray) -> int:
+    """n of an output matrix: its rows are the state (3n), the end rail, the contact forces
+    and the floor accelerations."""
+    return (output_matrix.shape[0] - 2 * WHEEL_COUNT - len(FLOOR_POINT_NAMES)) // 3
 
 
 def linear_filter_bank(output_matrix: np.ndarray,
                        input_samples_per_step: int) -> ModalFilterBank:
     """The modal filter bank of a linear step (:func:`linear_output_matrix`) for the outputs
     of a run: hub accelerations, contact-force fluctuations, floor accelerations."""
-    return modal_filter_bank(output_matrix[_STATE], output_matrix[_RUN_ROWS],
-                             dynamic_size=2 * DOF_COUNT, channels=WHEEL_COUNT,
+    layout = _layout(_dofs_of(output_matrix))
+    return modal_filter_bank(output_matrix[layout.state], output_matrix[layout.run_rows],
+                             dynamic_size=2 * layout.dofs, channels=WHEEL_COUNT,
                              samples_per_step=input_samples_per_step)
 
 
@@ -148,7 +173,8 @@ def _joined(parts: list[RunResult]) -> RunResult:
 
 
 class VehicleSimulator:
-    """The 25-DOF model stepped at a fixed output step, starting in static equilibrium.
+    """The 25-DOF model (and its track support, if any) stepped at a fixed output step,
+    starting in static equilibrium.
 
     Rail samples go in with :meth:`push` (the 8 rail heights under the wheels, m, up positive,
     in WHEEL_NAMES order; ``input_samples_per_step`` of them per output step). Between its
@@ -175,7 +201,9 @@ class VehicleSimulator:
         self._per_step = input_samples_per_step
         self._window = step_window(self._rail, input_samples_per_step)
         self._lookahead_steps = -(-self._rail.lookahead // input_samples_per_step)
-        self._state = np.zeros(3 * DOF_COUNT)
+        self._n = len(dof_names(params))   # fixed for the simulator: the track support is
+        self._layout = _layout(self._n)
+        self._state = np.zeros(3 * self._n)
         self._last_rail = np.zeros(WHEEL_COUNT)
         # rail samples from the window start of the next step on; the first history + 1 rows
         # are the level rail before the first sample
@@ -183,7 +211,7 @@ class VehicleSimulator:
         self._sample_count = self._rail.history + 1
         self._pushed = 0
         # [X, window]: the operand of the linear step, reused every step
-        self._step_operand = np.zeros(3 * DOF_COUNT + WHEEL_COUNT * self._window)
+        self._step_operand = np.zeros(3 * self._n + WHEEL_COUNT * self._window)
         self._step_index = 0
         self._stages: collections.deque = collections.deque()   # ramp stages still ahead
         self._stage_steps = 0
@@ -221,9 +249,12 @@ class VehicleSimulator:
         self._install(model)
         # a new array: results already handed out hold views of the old one
         self._state = self._state.copy()
-        self._state[2 * DOF_COUNT:] = self._equilibrium_acceleration()
+        self._state[2 * self._n:] = self._equilibrium_acceleration()
 
     def _install(self, model: CompiledModel) -> None:
+        if model.matrices.dof_count != self._n:
+            raise ValueError(f'a model of {model.matrices.dof_count} DOFs cannot replace one of '
+                             f'{self._n} (the track support is fixed for a simulator)')
         self._model = model
         self._params = model.params
         self._matrices = model.matrices
@@ -271,18 +302,19 @@ class VehicleSimulator:
 
     @property
     def displacement(self) -> np.ndarray:
-        """Copy of the 25 DOF displacements from static equilibrium (m, rad)."""
-        return self._state[:DOF_COUNT].copy()
+        """Copy of the DOF displacements from static equilibrium (m, rad; 25 on a rigid
+        track, then the track support's: :attr:`SystemMatrices.dof_names`)."""
+        return self._state[:self._n].copy()
 
     @property
     def velocity(self) -> np.ndarray:
-        """Copy of the 25 DOF velocities (m/s, rad/s)."""
-        return self._state[DOF_COUNT:2 * DOF_COUNT].copy()
+        """Copy of the DOF velocities (m/s, rad/s)."""
+        return self._state[self._n:2 * self._n].copy()
 
     @property
     def acceleration(self) -> np.ndarray:
-        """Copy of the 25 DOF accelerations (m/s², rad/s²)."""
-        return self._state[2 * DOF_COUNT:].copy()
+        """Copy of the DOF accelerations (m/s², rad/s²)."""
+        return self._state[2 * self._n:].copy()
 
     def plan_elastic_layer(self, *, stiffness_n_per_m: float | None = None,
                            damping_n_s_per_m: float | None = None,
@@ -407,9 +439,9 @@ class VehicleSimulator:
                  max_iterations: int = 50) -> None:
         m = self._matrices
         rail = np.asarray(rail_heights_m, dtype=float)
-        q = np.zeros(DOF_COUNT)
+        q = np.zeros(self._n)
         for _ in range(max_iterations):
-            hub = q[HUB_DOFS]
+            hub = m.contact_selection @ q     # the hub over the rail mass under it
             if self._settings.contact_model is ContactModel.LINEAR:
                 force = self._contact_force(rail, hub)
                 slope = np.full(len(hub), self._tangent_n_per_m)
@@ -426,8 +458,8 @@ class VehicleSimulator:
                 break
         else:
             raise RuntimeError('start_on_rail: Newton did not converge')
-        self._state = np.zeros(3 * DOF_COUNT)   # a new array: results hold views of the old
-        self._state[:DOF_COUNT] = q
+        self._state = np.zeros(3 * self._n)   # a new array: results hold views of the old
+        self._state[:self._n] = q
         self._last_rail = rail.copy()
         self._samples[:self._sample_count] = rail
 
@@ -436,7 +468,7 @@ class VehicleSimulator:
         """Start from a given motion instead of rest: q, q̇ and the rail before the first push.
 
         Args:
-            displacement, velocity: the 25 DOF displacements (from static equilibrium) and
+            displacement, velocity: the n DOF displacements (from static equilibrium) and
                 velocities at the start.
             rail_history_m: (:attr:`history_samples`, 8) rail samples up to and including
                 the start instant, oldest first.
@@ -451,11 +483,11 @@ class VehicleSimulator:
         if history.shape != (self._rail.history + 1, WHEEL_COUNT):
             raise ValueError(f'rail history must be ({self._rail.history + 1}, 8), '
                              f'got {history.shape}')
-        self._state[:DOF_COUNT] = displacement
-        self._state[DOF_COUNT:2 * DOF_COUNT] = velocity
+        self._state[:self._n] = displacement
+        self._state[self._n:2 * self._n] = velocity
         self._samples[:self._sample_count] = history
         self._last_rail = history[-1].copy()
-        self._state[2 * DOF_COUNT:] = self._equilibrium_acceleration()
+        self._state[2 * self._n:] = self._equilibrium_acceleration()
 
     @property
     def history_samples(self) -> int:
@@ -465,16 +497,16 @@ class VehicleSimulator:
     def _equilibrium_acceleration(self) -> np.ndarray:
         """q̈ = M⁻¹(Sᵀ(P − P0) − K_s q − C q̇) at the current state and last rail input."""
         m = self._matrices
-        q, v = self._state[:DOF_COUNT], self._state[DOF_COUNT:2 * DOF_COUNT]
-        force = self._contact_force(self._last_rail, q[HUB_DOFS])
+        q, v = self._state[:self._n], self._state[self._n:2 * self._n]
+        force = self._contact_force(self._last_rail, m.contact_selection @ q)
         load = m.contact_selection.T @ (force - self._static_load_n)
         return (load - m.suspension_stiffness @ q - m.damping @ v) / np.diag(m.mass)
 
-    def _contact_force(self, rail_m: np.ndarray, hub_m: np.ndarray) -> np.ndarray:
+    def _contact_force(self, rail_m: np.ndarray, hub_over_rail_m: np.ndarray) -> np.ndarray:
         if self._settings.contact_model is ContactModel.LINEAR:
-            return self._static_load_n + self._tangent_n_per_m * (rail_m - hub_m)
+            return self._static_load_n + self._tangent_n_per_m * (rail_m - hub_over_rail_m)
         contact = self._matrices.contact
-        return contact.force_n(contact.static_compression_m + rail_m - hub_m)
+        return contact.force_n(contact.static_compression_m + rail_m - hub_over_rail_m)
 
     def push(self, rail_heights_m: np.ndarray) -> StepResult | None:
         """Add the next rail samples; return the step they complete, if any.
@@ -508,16 +540,17 @@ class VehicleSimulator:
         weight = self._advance_ramp() if self._stages else None
         if self._output_matrix is not None:
             operand = self._step_operand
-            operand[:3 * DOF_COUNT] = self._state
-            operand[3 * DOF_COUNT:] = window.ravel()
+            operand[:3 * self._n] = self._state
+            operand[3 * self._n:] = window.ravel()
             outputs = self._output_matrix @ operand
             if weight is not None:
                 outputs += weight * (self._stages[0].output_matrix @ operand - outputs)
-            self._state = outputs[_STATE]
-            end_rail = outputs[_END_RAIL]
-            force = self._static_load_n + outputs[_FORCE]
+            layout = self._layout
+            self._state = outputs[layout.state]
+            end_rail = outputs[layout.end_rail]
+            force = self._static_load_n + outputs[layout.force]
             lost = force <= 0.0
-            floor = outputs[_FLOOR]
+            floor = outputs[layout.floor]
         else:
             assert self._hertz is not None  # installed with every Hertz-contact model
             solution = self._hertz.step(self._state, self._last_rail, window)
@@ -525,13 +558,13 @@ class VehicleSimulator:
             end_rail = solution.rail_m
             force, lost = solution.force_n, solution.lost
             self._substeps_taken += self._hertz.take_substep_count()
-            floor = self._floor_map @ self._state[2 * DOF_COUNT:]
+            floor = self._floor_map @ self._state[2 * self._n:]
         self._last_rail = end_rail
         self._step_index += 1
         if self._stages:
             self._finish_stage()
         return StepResult(time_s=self.time_s, step_index=self._step_index,
-                          hub_acceleration_m_per_s2=self._state[_HUB_ACCEL],
+                          hub_acceleration_m_per_s2=self._state[self._layout.hub_accel],
                           contact_force_n=force, contact_lost=lost,
                           floor_acceleration_m_per_s2=floor)
 
@@ -598,7 +631,7 @@ class VehicleSimulator:
         steps = self._steps_in(len(samples))
         self._pushed += pushes
         first_index = self._step_index
-        outputs = np.empty((0, _RUN_ROWS.size))
+        outputs = np.empty((0, self._layout.run_rows.size))
         if steps:
             assert self._output_matrix is not None  # a linear-contact model is installed
             if self._bank is None:
@@ -608,7 +641,8 @@ class VehicleSimulator:
             outputs = run_outputs[0]
             self._state = states[0]
             last = samples[(steps - 1) * self._per_step:][:self._window]
-            self._last_rail = self._output_matrix[_END_RAIL, 3 * DOF_COUNT:] @ last.ravel()
+            self._last_rail = (self._output_matrix[self._layout.end_rail, 3 * self._n:]
+                               @ last.ravel())
             self._step_index += steps
         remaining = samples[steps * self._per_step:]
         self._samples[:len(remaining)] = remaining

@@ -12,12 +12,13 @@ from railvib_ros.model.batch import axle_rail_inputs
 from railvib_ros.model.filterbank import run_filter_banks
 from railvib_ros.model.integrator import newmark_transition
 from railvib_ros.model.parameters import Integrator
-from railvib_ros.model.simulator import _RUN_ROWS, linear_filter_bank, VehicleSimulator
+from railvib_ros.model.simulator import _layout, linear_filter_bank, VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
 STATE = 3 * DOF_COUNT
+RUN_ROWS = _layout(DOF_COUNT).run_rows
 
 
 def _track_rail(params, steps: int, per_step: int = 1) -> np.ndarray:
@@ -33,11 +34,11 @@ def _stepped(output_matrix, state, samples, steps, per_step, window, dtype=float
     matrix = output_matrix.astype(dtype)
     state = state.astype(dtype)
     samples = samples.astype(dtype)
-    outputs = np.empty((steps, _RUN_ROWS.size), dtype=dtype)
+    outputs = np.empty((steps, RUN_ROWS.size), dtype=dtype)
     for step in range(steps):
         operand = np.concatenate([state, samples[step * per_step:step * per_step + window]
                                   .ravel()])
-        outputs[step] = matrix[_RUN_ROWS] @ operand
+        outputs[step] = matrix[RUN_ROWS] @ operand
         state = matrix[:STATE] @ operand
     return outputs, state
 
