@@ -32,6 +32,7 @@ setup(
             'bag_repair = railvib_ros.cli.bag_repair:main',
             'demo = railvib_ros.cli.demo:main',
             'defect_check = railvib_ros.cli.defect_check:main',
+            'p2_check = railvib_ros.cli.p2_check:main',
             'design_study = railvib_ros.cli.design_study:main',
             'track_irregularity = railvib_ros.nodes.track_irregularity:main',
             'vehicle_simulator = railvib_ros.nodes.vehicle_simulator:main',

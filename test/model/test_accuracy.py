@@ -44,3 +44,15 @@ def test_hub_modes_ring_at_their_true_frequency(physical, settings, vehicle_conf
     paper, _ = hub_ringing_frequencies_hz(physical, vehicle_config.scheme('paper'))
     assert paper / true_hz == pytest.approx(
         2 * np.arctan(np.pi * true_hz * 1e-3) / (2 * np.pi * true_hz * 1e-3), rel=0.005)
+
+
+@pytest.mark.parametrize('support', ['jenkins_1974', 'zhai_2004'])
+@pytest.mark.parametrize('rate_hz', [1000.0, 10000.0])
+def test_track_supports_follow_the_smooth_rail_to_0_1_percent(vehicle_config, settings,
+                                                              support, rate_hz):
+    # the harmonic response of the vehicle on its track support (the contact force between
+    # hub and rail mass), up to 0.1 × the sample rate, as on a rigid track
+    params = vehicle_config.preset('physical', track_support=support)
+    frequencies = rate_hz / 1000.0 * np.array([1.0, 7.0, 25.0, 60.0, 100.0])
+    accel, force = smooth_rail_errors(params, settings, rate_hz, frequencies)
+    assert accel < 1e-3 and force < 1e-3, (accel, force)
