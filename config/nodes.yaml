@@ -38,6 +38,7 @@ track_irregularity:
 vehicle_simulator:
   ros__parameters:
     vehicle_preset: ''            # '' = default_preset of vehicle.yaml
+    track_support: ''             # '' = default_track_support of vehicle.yaml (rigid)
     vehicle_config_file: ''       # '' = the package's config/vehicle.yaml
     pacing: realtime              # realtime (locked to the wall clock) | lockstep
     scheme: ''                    # '' = vehicle.yaml's simulation settings | paper

@@ -81,6 +81,8 @@ LIVE_SPECS = (
 )
 SPECS = (
     ParameterSpec('vehicle_preset', str, 'vehicle preset of vehicle.yaml ("" = default)'),
+    ParameterSpec('track_support', str, 'the track under each wheel, of vehicle.yaml\'s '
+                  'track_supports ("" = default_track_support)'),
     ParameterSpec('vehicle_config_file', str, 'vehicle YAML ("" = the package\'s own)'),
     ParameterSpec('pacing', str, 'realtime: locked to the wall clock; lockstep: one step '
                   'per input sample', choices=('realtime', 'lockstep')),
@@ -146,7 +148,8 @@ class VehicleSimulatorNode(Node):
         super().__init__(NODE_NAME)
         values = declare_parameters(self, SPECS, node_defaults(NODE_NAME))
         config = load_vehicle_config(values['vehicle_config_file'] or None)
-        params = config.preset(values['vehicle_preset'] or None)
+        params = config.preset(values['vehicle_preset'] or None,
+                               track_support=values['track_support'] or None)
         settings = config.settings(scheme=values['scheme'], substeps=values['substeps'],
                                    contact_model=values['contact_model'],
                                    integrator=values['integrator'],
@@ -221,8 +224,8 @@ class VehicleSimulatorNode(Node):
         self._thread = threading.Thread(target=self._loop, name='stepper', daemon=True)
         self._thread.start()
         self.get_logger().info(
-            f'{config.source.name}: preset {values["vehicle_preset"] or config.default_preset}, '
-            f'Ks3 {params.elastic_layer_stiffness_n_per_m:g} N/m, {settings.contact_model.value} '
+            f'{config.source.name}: preset {values["vehicle_preset"] or config.default_preset} '
+            f'on track support {values["track_support"] or config.default_track_support}, Ks3 {params.elastic_layer_stiffness_n_per_m:g} N/m, {settings.contact_model.value} '
             f'contact, {settings.integrator.value}, {settings.substeps} sub-step(s), '
             f'{values["pacing"]} pacing')
 

@@ -103,7 +103,7 @@ def offline_run(*, sample_count: int, seed: int | None = None,
                 stiffness_change: tuple[int, float] | None = None,
                 track_preset: str | None = None, substeps: int = 1,
                 chunk_samples: int = CHUNK_SAMPLES, ramp_s: float = 0.0,
-                scheme: str = '', start_m: float = 0.0) -> RunResult:
+                scheme: str = '', start_m: float = 0.0, track_support: str = '') -> RunResult:
     """The core's run on the default vehicle preset, fed exactly as the generator streams.
 
     Args:
@@ -117,9 +117,10 @@ def offline_run(*, sample_count: int, seed: int | None = None,
         scheme: named scheme of vehicle.yaml ('' = the default settings).
         start_m: track position of the first sample, where the fade-in starts
             (``start_position_m``).
+        track_support: track support of vehicle.yaml ('' = the default).
     """
     vehicle = load_vehicle_config()
-    params = vehicle.preset()
+    params = vehicle.preset(track_support=track_support or None)
     synthesizer = RailProfileSynthesizer.from_preset(load_track_config().preset(track_preset),
                                                      seed=seed, fade_in_start_m=start_m)
     stream = synthesizer.stream(start_m=start_m)

@@ -35,11 +35,12 @@ def _no_tracebacks(runner) -> None:
         assert 'Traceback' not in node.stderr(), node.stderr()
 
 
-@pytest.mark.parametrize('scheme', ['', 'hertz'])
-def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline, scheme):
+@pytest.mark.parametrize('scheme, support', [('', ''), ('hertz', ''), ('', 'zhai_2004')])
+def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline, scheme, support):
     # lock-step: one step per input sample, deterministic; same seed and preset as offline,
-    # with linear and with nonlinear Hertz contact
-    graph_runner.start(SIM, parameters={'pacing': 'lockstep', 'scheme': scheme})
+    # with linear and with nonlinear Hertz contact, on a rigid track and on a track support
+    graph_runner.start(SIM, parameters={'pacing': 'lockstep', 'scheme': scheme,
+                                        'track_support': support})
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'duration_s': 2.0, 'rate_scale': 2.0, 'seed': 11})
     probe.wait_until(lambda: len(probe.steps) >= 2000 - LOOKAHEAD, timeout_s=30.0)
@@ -47,7 +48,7 @@ def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline, s
     records = decode_records(probe.records())
     assert len(records.step_index) == 2000 - LOOKAHEAD
     np.testing.assert_array_equal(records.step_index, np.arange(1, 2001 - LOOKAHEAD))
-    reference = offline(sample_count=2000, seed=11, scheme=scheme)
+    reference = offline(sample_count=2000, seed=11, scheme=scheme, track_support=support)
     np.testing.assert_allclose(records.hub_acceleration_m_per_s2,
                                reference.hub_acceleration_m_per_s2, rtol=0, atol=1e-9)
     np.testing.assert_allclose(records.contact_force_n, reference.contact_force_n,
@@ -442,6 +443,7 @@ def test_a_recorded_step_costs_under_400_bytes_and_the_bag_describes_it(
 @pytest.mark.parametrize('override, message', [
     ({'pacing': 'fast'}, 'pacing must be one of realtime, lockstep'),
     ({'vehicle_preset': 'maglev'}, "unknown preset 'maglev'"),
+    ({'track_support': 'slab'}, "unknown track support 'slab'"),
     ({'vehicle_config_file': '/nonexistent/vehicle.yaml'}, 'cannot read'),
     ({'input_samples_per_step': 3}, 'input_samples_per_step: must be 1 or equal to substeps'),
     ({'rail_reconstruction': 'cubic'}, 'rail_reconstruction must be one of'),
