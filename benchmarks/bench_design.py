@@ -2,8 +2,10 @@
 pool vs a local Dask cluster, for linear and for Hertz contact (railvib_ros.analysis.design).
 
 A small grid of the default design (config/design_study.yaml) on FRA class 6 at 80 km/h
-(1 kHz input, 8 s runs): linear contact 9 Ks3 × 3 Cs3 × 8 seeds (216 runs, all Ks3 of a point
-in one batch), Hertz contact 3 Ks3 × 1 Cs3 × 4 seeds (12 runs, each stepped). Dask runs on a
+(1 kHz input, 8 s runs) on a rigid track: linear contact 9 Ks3 × 3 Cs3 × 8 seeds (216 runs,
+all Ks3 of a point in one batch), Hertz contact 3 Ks3 × 1 Cs3 × 4 seeds (12 runs, each
+stepped); and the linear case on the ballasted track support zhai_2004 (49 DOFs instead of
+25). Dask runs on a
 cluster started once for the benchmark and reached by its address (the ``--scheduler`` path);
 a local cluster started for one call (the default path) is timed apart. Every engine's table
 is checked equal to the one-process table.
@@ -22,9 +24,10 @@ from railvib_ros.threads import limit_blas_threads
 from railvib_ros.track.presets import load_track_config
 
 CASES = {
-    'linear': dict(contact_model='linear', seeds=8),
-    'hertz': dict(contact_model='hertz', seeds=4, cs3_n_s_per_m=[2.0e4],
+    'linear': dict(contact_model='linear', seeds=8, track_supports=['rigid']),
+    'hertz': dict(contact_model='hertz', seeds=4, cs3_n_s_per_m=[2.0e4], track_supports=['rigid'],
                   ks3_n_per_m={'log_start': 1.0e6, 'log_stop': 1.0e10, 'count': 3}),
+    'ballast': dict(contact_model='linear', seeds=8, track_supports=['zhai_2004']),
 }
 
 
@@ -40,7 +43,8 @@ def main() -> None:
     # the workers import the package and build their first tables before anything is timed,
     # as the forked pool inherits this process's (the first figures paid it: 74 vs 104 runs/s)
     warm_up = tasks_of(load_design(excitations=['fra_class_6_metro'], speeds_m_per_s=[22.22],
-                                   duration_s=8.0, seeds=workers, cs3_n_s_per_m=[2.0e4]),
+                                   duration_s=8.0, seeds=workers, cs3_n_s_per_m=[2.0e4],
+                                   track_supports=['rigid']),
                        vehicle, track)
     run_design_on_dask(warm_up, scheduler_address=cluster.scheduler_address)
     print(f'{"case":8s} {"runs":>5s} {"1 process (runs/s)":>19s} '

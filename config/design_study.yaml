@@ -17,6 +17,10 @@ speeds_m_per_s: [11.11, 22.22]    # 40 and 80 km/h
 # dipped joint. A preset given with a band in Hz keeps its wavelengths at other speeds.
 excitations: [fra_class_4_metro, fra_class_6_metro, german_low_metro, paper_condition_2,
               fra_class_6_joint]
+# The track under each wheel (track_supports of vehicle.yaml): the paper's rigid rail, and
+# ballasted track (Zhai et al. 2004) spread over the rail seats, on which impacts have a track
+# mass, pad and ballast to act on. Every support runs on the same synthesised inputs.
+track_supports: [rigid, zhai_2004]
 seeds: 8                          # realisations per grid point (seeds 1..N)
 
 duration_s: 12.0                  # model time per run

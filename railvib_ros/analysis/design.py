@@ -1,7 +1,9 @@
-"""The elastic-layer design study: a Ks3 × Cs3 × speed × excitation grid with N seeds (no ROS).
+"""The elastic-layer design study: a Ks3 × Cs3 × speed × excitation × track-support grid with
+N seeds (no ROS).
 
 Every grid point runs the linear-contact model (:func:`railvib_ros.model.batch.run_batch`, all
-Ks3 of a (excitation, speed, seed, Cs3) at once on one synthesised input) and gives one row of
+Ks3 of a (excitation, track support, speed, seed, Cs3) at once on one synthesised input, the
+same input under every track support) and gives one row of
 the tidy table (:data:`TABLE_COLUMNS`): its inputs, its seed, and the run's metrics, each the
 worst over the 8 wheels (hub acceleration RMS and peak, dynamic load factor max P/P0,
 unloading ΔP/P0, contact-loss time from the linear law — the time its force is ≤ 0) and the
@@ -52,7 +54,9 @@ __all__ = ['analysis_start_s', 'at_speed', 'DESIGN_FILE', 'DesignDefinition', 'D
            'summarise', 'TABLE_COLUMNS', 'tasks_of', 'timed', 'WORKER_ENVIRON', 'write_table']
 
 DESIGN_FILE = 'design_study.yaml'
-INPUT_COLUMNS = ('excitation', 'speed_m_per_s', 'cs3_n_s_per_m', 'ks3_n_per_m', 'seed')
+INPUT_COLUMNS = ('excitation', 'track_support', 'speed_m_per_s', 'cs3_n_s_per_m',
+                 'ks3_n_per_m', 'seed')
+_TEXT_COLUMNS = ('excitation', 'track_support')
 METRICS = ('hub_accel_rms_m_per_s2', 'hub_accel_peak_m_per_s2', 'dynamic_load_factor',
            'unloading_ratio', 'contact_loss_time_s', 'floor_awk_m_per_s2', 'floor_sperling_wz')
 """Per run, each the worst wheel's (the car floor centre's for the last two)."""
@@ -65,6 +69,7 @@ _SCALARS: dict[str, Field] = {
     'contact_model': Field(str, one_of(*(m.value for m in ContactModel))),
 }
 _LISTS = ('cs3_n_s_per_m', 'speeds_m_per_s')
+_NAME_LISTS = {'excitations': 'track presets', 'track_supports': 'track supports'}
 _CENTRE = 1   # the car floor point above the car centre (FLOOR_POINT_NAMES)
 
 
@@ -77,6 +82,7 @@ class DesignDefinition:
     cs3_n_s_per_m: tuple[float, ...]
     speeds_m_per_s: tuple[float, ...]
     excitations: tuple[str, ...]
+    track_supports: tuple[str, ...]
     seeds: int
     duration_s: float
     output_step_s: float
@@ -121,18 +127,20 @@ def load_design(path: Path | str | None = None, **overrides: Any) -> DesignDefin
     source = Path(path) if path is not None else config_path(DESIGN_FILE)
     data = {**load_yaml(source), **{k: v for k, v in overrides.items() if v is not None}}
     where = str(source)
-    check_keys(data, ('vehicle_preset', 'ks3_n_per_m', 'excitations') + _LISTS
+    check_keys(data, ('vehicle_preset', 'ks3_n_per_m') + tuple(_NAME_LISTS) + _LISTS
                + tuple(_SCALARS), source=where)
     scalars = validate({key: data[key] for key in _SCALARS}, _SCALARS, source=where)
-    excitations = data['excitations']
-    if not (isinstance(excitations, list) and excitations
-            and all(isinstance(v, str) for v in excitations)):
-        raise ConfigError(f'{where}: excitations: must be a non-empty list of track presets')
+    names: dict[str, tuple[str, ...]] = {}
+    for key, what in _NAME_LISTS.items():
+        value = data[key]
+        if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
+            raise ConfigError(f'{where}: {key}: must be a non-empty list of {what}')
+        names[key] = tuple(dict.fromkeys(value))
     if not isinstance(data['vehicle_preset'], str):
         raise ConfigError(f'{where}: vehicle_preset: must be a preset name')
     return DesignDefinition(
         vehicle_preset=data['vehicle_preset'], ks3_n_per_m=_ks3_grid(where, data['ks3_n_per_m']),
-        excitations=tuple(dict.fromkeys(excitations)),
+        excitations=names['excitations'], track_supports=names['track_supports'],
         cs3_n_s_per_m=_positive_list(where, 'cs3_n_s_per_m', data['cs3_n_s_per_m']),
         speeds_m_per_s=_positive_list(where, 'speeds_m_per_s', data['speeds_m_per_s']),
         **scalars)
@@ -140,9 +148,11 @@ def load_design(path: Path | str | None = None, **overrides: Any) -> DesignDefin
 
 @dataclass(frozen=True)
 class DesignTask:
-    """One (excitation, speed, seed, Cs3): every Ks3 of the grid on one rail input."""
+    """One (excitation, track support, speed, seed, Cs3): every Ks3 of the grid on one rail
+    input."""
 
     params: VehicleParameters
+    track_support: str
     settings: SimulationSettings
     track: TrackPreset
     seed: int
@@ -194,10 +204,12 @@ def tasks_of(design: DesignDefinition, vehicle: VehicleConfig,
     """The tasks of ``design``, ordered so that those of one rail input follow each other.
 
     Raises:
-        ConfigError: an unknown vehicle preset or excitation, a speed the sampling cannot
-            carry, a sample rate that does not divide into the output step.
+        ConfigError: an unknown vehicle preset, excitation or track support, a speed the
+            sampling cannot carry, a sample rate that does not divide into the output step.
     """
     params = vehicle.preset(design.vehicle_preset)
+    supported = {support: vehicle.preset(design.vehicle_preset, track_support=support)
+                 for support in design.track_supports}
     tasks = []
     for name in design.excitations:
         base = track.preset(name)
@@ -214,11 +226,13 @@ def tasks_of(design: DesignDefinition, vehicle: VehicleConfig,
                                   f'the end of a {design.duration_s:g} s run')
             _check_defects_on_the_run(preset, design, params)
             for seed in range(1, design.seeds + 1):
-                for cs3 in design.cs3_n_s_per_m:
-                    tasks.append(DesignTask(
-                        params=params.with_elastic_layer(damping_n_s_per_m=cs3),
-                        settings=settings, track=preset, seed=seed, cs3_n_s_per_m=cs3,
-                        ks3_n_per_m=design.ks3_n_per_m, design=design))
+                for support, on_support in supported.items():
+                    for cs3 in design.cs3_n_s_per_m:
+                        tasks.append(DesignTask(
+                            params=on_support.with_elastic_layer(damping_n_s_per_m=cs3),
+                            track_support=support, settings=settings, track=preset,
+                            seed=seed, cs3_n_s_per_m=cs3, ks3_n_per_m=design.ks3_n_per_m,
+                            design=design))
     return tasks
 
 
@@ -271,7 +285,8 @@ def run_task(task: DesignTask) -> list[dict[str, Any]]:
         accel = run.hub_acceleration_m_per_s2[window]
         comfort = comfort_metrics(run.floor_acceleration_m_per_s2[window], step_s=step_s)
         rows.append({
-            'excitation': task.track.name, 'speed_m_per_s': task.track.speed_m_per_s,
+            'excitation': task.track.name, 'track_support': task.track_support,
+            'speed_m_per_s': task.track.speed_m_per_s,
             'cs3_n_s_per_m': task.cs3_n_s_per_m, 'ks3_n_per_m': float(ks3), 'seed': task.seed,
             'hub_accel_rms_m_per_s2': float(np.max(wheels['accel_rms_m_per_s2'])),
             'hub_accel_peak_m_per_s2': float(np.max(np.abs(accel))),
@@ -380,14 +395,14 @@ def write_table(path: Path, rows: Sequence[dict[str, Any]]) -> Path:
 def read_table(path: Path) -> list[dict[str, Any]]:
     """Rows of a table written by :func:`write_table` (numbers as floats, seed as int)."""
     with path.open(newline='', encoding='utf-8') as stream:
-        return [{key: value if key == 'excitation' else
+        return [{key: value if key in _TEXT_COLUMNS else
                  int(value) if key == 'seed' else float(value) for key, value in row.items()}
                 for row in csv.DictReader(stream)]
 
 
 @dataclass(frozen=True)
 class PointSummary:
-    """A metric over the seeds at each Ks3 of one (excitation, speed, Cs3).
+    """A metric over the seeds at each Ks3 of one (excitation, track support, speed, Cs3).
 
     Attributes:
         ks3_n_per_m: (k,) the grid.
@@ -414,19 +429,23 @@ def _t_half_width(values: np.ndarray, interval: float, axis: int = -1) -> np.nda
 
 
 def summarise(rows: Sequence[dict[str, Any]], metric: str, *, excitation: str,
-              speed_m_per_s: float, cs3_n_s_per_m: float, interval: float) -> PointSummary:
-    """The seeds' statistics of ``metric`` at each Ks3 of one (excitation, speed, Cs3).
+              track_support: str, speed_m_per_s: float, cs3_n_s_per_m: float,
+              interval: float) -> PointSummary:
+    """The seeds' statistics of ``metric`` at each Ks3 of one (excitation, track support,
+    speed, Cs3).
 
     Raises:
         ValueError: no rows there, or not every Ks3 run with the same seeds.
     """
     chosen = [r for r in rows if r['excitation'] == excitation
-              and r['speed_m_per_s'] == speed_m_per_s and r['cs3_n_s_per_m'] == cs3_n_s_per_m]
+              and r['track_support'] == track_support and r['speed_m_per_s'] == speed_m_per_s
+              and r['cs3_n_s_per_m'] == cs3_n_s_per_m]
     ks3 = np.array(sorted({r['ks3_n_per_m'] for r in chosen}))
     seeds = sorted({r['seed'] for r in chosen})
     if not chosen or len(chosen) != ks3.size * len(seeds):
-        raise ValueError(f'{excitation} at {speed_m_per_s:g} m/s, Cs3 {cs3_n_s_per_m:g}: '
-                         'rows missing or not every Ks3 run with the same seeds')
+        raise ValueError(f'{excitation} on {track_support} at {speed_m_per_s:g} m/s, Cs3 '
+                         f'{cs3_n_s_per_m:g}: rows missing or not every Ks3 run with the same '
+                         'seeds')
     table = {(r['ks3_n_per_m'], r['seed']): r[metric] for r in chosen}
     return paired_summary(ks3, np.array([[table[k, s] for s in seeds] for k in ks3]), interval)
 

@@ -37,15 +37,16 @@ def _reference_cs3(design: DesignDefinition) -> float:
 
 
 def band_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, excitation: str,
-                path: Path) -> Path:
-    """Each metric against Ks3 at the reference Cs3: the seed mean per speed, the seeds'
-    interval as a band, the confidence interval of the mean as error bars."""
+                track_support: str, path: Path) -> Path:
+    """Each metric against Ks3 at the reference Cs3 on one excitation and track support: the
+    seed mean per speed, the seeds' interval as a band, the confidence interval of the mean as
+    error bars."""
     cs3 = _reference_cs3(design)
     figure, axes = plt.subplots(2, 3, figsize=(13, 7), sharex=True)
     for axis, metric in zip(axes.ravel(), _BAND_METRICS):
         for speed in design.speeds_m_per_s:
-            s = summarise(rows, metric, excitation=excitation, speed_m_per_s=speed,
-                          cs3_n_s_per_m=cs3, interval=design.interval)
+            s = summarise(rows, metric, excitation=excitation, track_support=track_support,
+                          speed_m_per_s=speed, cs3_n_s_per_m=cs3, interval=design.interval)
             line, = axis.plot(s.ks3_n_per_m, s.mean, marker='o', ms=3,
                               label=f'{speed * 3.6:.0f} km/h')
             axis.fill_between(s.ks3_n_per_m, s.seeds_low, s.seeds_high, alpha=0.2,
@@ -59,7 +60,8 @@ def band_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, excita
     for axis in axes[-1]:
         axis.set_xlabel('Ks3 (N/m)')
     axes[0, 0].legend(fontsize=8)
-    figure.suptitle(f'{excitation}, Cs3 = {cs3:g} N·s/m: mean of {design.seeds} seeds, band '
+    figure.suptitle(f'{excitation} on {track_support}, Cs3 = {cs3:g} N·s/m: mean of '
+                    f'{design.seeds} seeds, band '
                     f'{100 * design.interval:.0f} % of the seeds, bars {100 * design.interval:.0f}'
                     ' % confidence of the mean', fontsize=10)
     return _save(figure, path)
@@ -67,13 +69,19 @@ def band_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, excita
 
 def map_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, metric: str,
                path: Path) -> Path:
-    """The seed mean of ``metric`` over Ks3 × Cs3, one panel per excitation, fastest speed."""
+    """The seed mean of ``metric`` over Ks3 × Cs3, one panel per excitation (columns) and
+    track support (rows), fastest speed."""
     speed = max(design.speeds_m_per_s)
-    count = len(design.excitations)
-    figure, axes = plt.subplots(1, count, figsize=(3.2 * count, 3.4), squeeze=False)
-    for axis, excitation in zip(axes[0], design.excitations):
-        means = np.array([summarise(rows, metric, excitation=excitation, speed_m_per_s=speed,
-                                    cs3_n_s_per_m=cs3, interval=design.interval).mean
+    count, supports = len(design.excitations), len(design.track_supports)
+    figure, axes = plt.subplots(supports, count, figsize=(3.2 * count, 3.4 * supports),
+                                squeeze=False)
+    panels = [(axis, excitation, support)
+              for row, support in zip(axes, design.track_supports)
+              for axis, excitation in zip(row, design.excitations)]
+    for axis, excitation, support in panels:
+        means = np.array([summarise(rows, metric, excitation=excitation, track_support=support,
+                                    speed_m_per_s=speed, cs3_n_s_per_m=cs3,
+                                    interval=design.interval).mean
                           for cs3 in design.cs3_n_s_per_m])
         image = axis.pcolormesh(design.ks3_n_per_m, design.cs3_n_s_per_m, means,
                                 shading='nearest', cmap='viridis')
@@ -81,10 +89,11 @@ def map_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, metric:
         axis.plot(design.ks3_n_per_m[best[1]], design.cs3_n_s_per_m[best[0]], 'r*', ms=10)
         axis.set_xscale('log')
         axis.set_yscale('log')
-        axis.set_title(excitation, fontsize=8)
+        axis.set_title(f'{excitation} on {support}', fontsize=8)
         axis.set_xlabel('Ks3 (N/m)')
         figure.colorbar(image, ax=axis)
-    axes[0, 0].set_ylabel('Cs3 (N·s/m)')
+    for row in axes:
+        row[0].set_ylabel('Cs3 (N·s/m)')
     figure.suptitle(f'{METRIC_LABELS[metric]} at {speed * 3.6:.0f} km/h (seed mean; * the '
                     'lowest)', fontsize=10)
     return _save(figure, path)
@@ -116,9 +125,9 @@ def _set_text(ks3: np.ndarray, kept: np.ndarray) -> str:
 def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: DesignDefinition,
                         *, params: VehicleParameters, figures: Sequence[Path], table: Path,
                         command: str, elapsed_s: float) -> Path:
-    """The report: what ran, then per excitation and speed the Ks3 that minimise each metric
-    (at the reference Cs3), whether that is distinguishable from the seed scatter, and the
-    best (Ks3, Cs3) of the hub RMS."""
+    """The report: what ran, then per excitation, track support and speed the Ks3 that
+    minimise each metric (at the reference Cs3), whether that is distinguishable from the seed
+    scatter, and the best (Ks3, Cs3) of the hub RMS."""
     cs3 = _reference_cs3(design)
     percent = f'{100 * design.interval:.0f} %'
     lines = [
@@ -134,7 +143,8 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
         f'{design.ks3_n_per_m[-1]:.3g} N/m (log-spaced); Cs3: '
         f'{", ".join(f"{v:g}" for v in design.cs3_n_s_per_m)} N·s/m; speeds '
         f'{", ".join(f"{v:g}" for v in design.speeds_m_per_s)} m/s; excitations '
-        f'{", ".join(design.excitations)}; {design.seeds} seeds per point: {len(rows)} runs '
+        f'{", ".join(design.excitations)}; track supports {", ".join(design.track_supports)} '
+        f'(docs/model.md, "Track supports"); {design.seeds} seeds per point: {len(rows)} runs '
         f'in {elapsed_s:.0f} s.',
         '- Per run the worst of the 8 wheels (the car floor above the car centre for the '
         'comfort metrics). ' + ('Contact loss is the time the linear law\'s force is ≤ 0: the '
@@ -149,16 +159,18 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
         'is not a wheel one can build: resilient wheels of 50-200 MN/m compress ~0.4-1.5 mm): '
         + ', '.join(f'{k:.3g} N/m → {1e3 * _layer_compression_m(params, k):.3g} mm'
                     for k in design.ks3_n_per_m) + '.', '']
-    for excitation in design.excitations:
-        lines += [f'## {excitation}', '',
+    for excitation, support in ((e, s) for e in design.excitations
+                                for s in design.track_supports):
+        lines += [f'## {excitation} on {support}', '',
                   f'At Cs3 = {cs3:g} N·s/m. Best Ks3 (N/m) / Ks3 not worse than it / verdict:', '',
                   '| metric | ' + ' | '.join(f'{v * 3.6:.0f} km/h' for v in design.speeds_m_per_s)
                   + ' |', '|---|' + '---|' * len(design.speeds_m_per_s)]
         for metric in METRICS:
             cells = []
             for speed in design.speeds_m_per_s:
-                summary = summarise(rows, metric, excitation=excitation, speed_m_per_s=speed,
-                                    cs3_n_s_per_m=cs3, interval=design.interval)
+                summary = summarise(rows, metric, excitation=excitation, track_support=support,
+                                    speed_m_per_s=speed, cs3_n_s_per_m=cs3,
+                                    interval=design.interval)
                 if np.all(summary.values == summary.values[0, 0]):
                     cells.append(f'{summary.values[0, 0]:.3g} everywhere: no minimum')
                     continue
@@ -171,8 +183,8 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
             lines.append(f'| {METRIC_LABELS[metric]} | ' + ' | '.join(cells) + ' |')
         speed = max(design.speeds_m_per_s)
         means = {(k, c): summarise(rows, 'hub_accel_rms_m_per_s2', excitation=excitation,
-                                   speed_m_per_s=speed, cs3_n_s_per_m=c,
-                                   interval=design.interval).mean[i]
+                                   track_support=support, speed_m_per_s=speed,
+                                   cs3_n_s_per_m=c, interval=design.interval).mean[i]
                  for c in design.cs3_n_s_per_m for i, k in enumerate(design.ks3_n_per_m)}
         (k_best, c_best), value = min(means.items(), key=lambda item: item[1])
         lines += ['', f'Lowest hub-acceleration RMS over Ks3 × Cs3 at {speed * 3.6:.0f} km/h: '

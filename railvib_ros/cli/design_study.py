@@ -1,5 +1,5 @@
 """``design_study``: which elastic-layer Ks3 and Cs3 minimise vibration and wheel load, and how
-sure that is — a Ks3 × Cs3 × speed × excitation grid with N seeds per point.
+sure that is — a Ks3 × Cs3 × speed × excitation × track-support grid with N seeds per point.
 
 Example (the committed report)::
 
@@ -12,8 +12,8 @@ Defaults come from ``config/design_study.yaml``; the study is
 :mod:`railvib_ros.analysis.design`, its report :mod:`railvib_ros.analysis.design_report`;
 this command parses the options. Writes ``<output-dir>/design_table.csv`` (the tidy table:
 one row per run, its inputs, seed and metrics; ``pandas.read_csv`` reads it), a figure of the
-metrics against Ks3 per excitation, the Ks3 × Cs3 maps and ``report.md``. Bad options or
-config: one line ``design_study: error: ...``, exit 2, nothing written.
+metrics against Ks3 per excitation and track support, the Ks3 × Cs3 maps and ``report.md``.
+Bad options or config: one line ``design_study: error: ...``, exit 2, nothing written.
 """
 from __future__ import annotations
 
@@ -46,7 +46,9 @@ def _run(arguments: argparse.Namespace) -> int:
     if arguments.scheduler and arguments.engine != 'dask':
         raise ConfigError('--scheduler needs --engine dask')
     design = load_design(arguments.config, seeds=arguments.seeds,
-                         excitations=arguments.excitations, duration_s=arguments.duration_s)
+                         excitations=arguments.excitations,
+                         track_supports=arguments.track_supports,
+                         duration_s=arguments.duration_s)
     vehicle = load_vehicle_config(arguments.vehicle_config)
     tasks = tasks_of(design, vehicle, load_track_config(arguments.track_config))
     from tqdm import tqdm
@@ -67,8 +69,9 @@ def _run(arguments: argparse.Namespace) -> int:
     from railvib_ros.analysis.design_report import (
         band_figure, map_figure, write_design_report)
 
-    figures = [band_figure(rows, design, excitation, out / f'{excitation}_vs_ks3.png')
-               for excitation in design.excitations]
+    figures = [band_figure(rows, design, excitation, support,
+                           out / f'{excitation}_on_{support}_vs_ks3.png')
+               for excitation in design.excitations for support in design.track_supports]
     figures += [map_figure(rows, design, metric, out / f'map_{metric}.png')
                 for metric in ('hub_accel_rms_m_per_s2', 'dynamic_load_factor')]
     report = write_design_report(out / 'report.md', rows, design,
@@ -94,6 +97,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--track-config', help='track YAML (default: the package\'s)')
     parser.add_argument('--seeds', type=int, help='seeds per grid point')
     parser.add_argument('--excitations', type=_names, help='track presets, comma-separated')
+    parser.add_argument('--track-supports', type=_names,
+                        help='track supports of vehicle.yaml, comma-separated')
     parser.add_argument('--duration-s', type=float, help='model time per run (s)')
     parser.add_argument('--engine', choices=('dask', 'processes'), default='dask',
                         help='dask (default): a local Dask cluster, or the one at --scheduler; '

@@ -225,8 +225,10 @@ class VehicleSimulatorNode(Node):
         self._thread.start()
         self.get_logger().info(
             f'{config.source.name}: preset {values["vehicle_preset"] or config.default_preset} '
-            f'on track support {values["track_support"] or config.default_track_support}, Ks3 {params.elastic_layer_stiffness_n_per_m:g} N/m, {settings.contact_model.value} '
-            f'contact, {settings.integrator.value}, {settings.substeps} sub-step(s), '
+            f'on track support {values["track_support"] or config.default_track_support}, '
+            f'Ks3 {params.elastic_layer_stiffness_n_per_m:g} N/m, '
+            f'{settings.contact_model.value} contact, {settings.integrator.value}, '
+            f'{settings.substeps} sub-step(s), '
             f'{values["pacing"]} pacing')
 
     def _make_publishers(self, values: dict) -> None:

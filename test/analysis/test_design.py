@@ -20,7 +20,8 @@ VEHICLE, TRACK = load_vehicle_config(), load_track_config()
 
 def _rows(values: np.ndarray, ks3: np.ndarray) -> list[dict]:
     """Rows of one (excitation, speed, Cs3) with values (k, seeds) of every metric."""
-    return [{'excitation': 'e', 'speed_m_per_s': 10.0, 'cs3_n_s_per_m': 1.0,
+    return [{'excitation': 'e', 'track_support': 'rigid', 'speed_m_per_s': 10.0,
+             'cs3_n_s_per_m': 1.0,
              'ks3_n_per_m': float(k), 'seed': seed + 1,
              **{metric: float(values[i, seed]) for metric in METRICS}}
             for i, k in enumerate(ks3) for seed in range(values.shape[1])]
@@ -28,8 +29,8 @@ def _rows(values: np.ndarray, ks3: np.ndarray) -> list[dict]:
 
 def _summary(values: np.ndarray) -> PointSummary:
     ks3 = np.geomspace(1e6, 1e10, values.shape[0])
-    return summarise(_rows(values, ks3), METRICS[0], excitation='e', speed_m_per_s=10.0,
-                     cs3_n_s_per_m=1.0, interval=0.9)
+    return summarise(_rows(values, ks3), METRICS[0], excitation='e', track_support='rigid',
+                     speed_m_per_s=10.0, cs3_n_s_per_m=1.0, interval=0.9)
 
 
 def test_summary_is_the_mean_the_seed_percentiles_and_the_student_interval():
@@ -77,6 +78,7 @@ def test_the_seeds_are_paired():
     ({'cs3_n_s_per_m': [2e4, 2e4]}, 'repeated values'),
     ({'speeds_m_per_s': [-1.0]}, 'speeds_m_per_s: must be a non-empty list of numbers > 0'),
     ({'excitations': []}, 'excitations: must be a non-empty list'),
+    ({'track_supports': 'rigid'}, 'track_supports: must be a non-empty list of track supports'),
     ({'interval': 1.0}, 'interval: must be in (0, 1)'),
 ])
 def test_a_bad_design_is_one_line(change, message):
@@ -88,6 +90,8 @@ def test_a_bad_design_is_one_line(change, message):
 def test_an_unknown_excitation_or_a_speed_the_sampling_cannot_carry_is_refused():
     with pytest.raises(ConfigError, match="unknown preset 'cobbles'"):
         tasks_of(load_design(excitations=['cobbles']), VEHICLE, TRACK)
+    with pytest.raises(ConfigError, match="unknown track support 'slab'"):
+        tasks_of(load_design(track_supports=['slab']), VEHICLE, TRACK)
     with pytest.raises(ConfigError, match='fra_class_4_metro at 150 m/s'):
         # its shortest wavelength, 1.524 m, sampled at 100 Hz: up to 76 m/s only
         moved = dataclasses.replace(TRACK.preset('fra_class_4_metro'), sample_rate_hz=100.0)
@@ -105,7 +109,8 @@ def test_a_small_grid_is_the_same_on_a_local_dask_cluster():
     pytest.importorskip('dask.distributed', reason='dask.distributed not installed (optional)')
     design = load_design(seeds=2, excitations=['fra_class_6_joint', 'fra_class_6_metro'],
                          speeds_m_per_s=[22.22], cs3_n_s_per_m=[2e3, 2e4], duration_s=6.0,
-                         ks3_n_per_m={'log_start': 1e6, 'log_stop': 1e10, 'count': 3})
+                         ks3_n_per_m={'log_start': 1e6, 'log_stop': 1e10, 'count': 3},
+                         track_supports=['rigid'])
     tasks = tasks_of(design, VEHICLE, TRACK)
     links = []
     on_dask = run_design_on_dask(tasks, workers=2, on_dashboard=links.append)
@@ -116,15 +121,20 @@ def test_a_small_grid_is_the_same_on_a_local_dask_cluster():
 def test_a_small_grid_runs_the_same_in_two_processes_and_the_table_reads_back(tmp_path):
     design = load_design(seeds=2, excitations=['fra_class_6_joint'], duration_s=6.0,
                          speeds_m_per_s=[22.22], cs3_n_s_per_m=[2e4],
-                         ks3_n_per_m={'log_start': 1e6, 'log_stop': 1e10, 'count': 3})
+                         ks3_n_per_m={'log_start': 1e6, 'log_stop': 1e10, 'count': 3},
+                         track_supports=['rigid', 'zhai_2004'])
     tasks = tasks_of(design, VEHICLE, TRACK)
     single, pooled = run_design(tasks), run_design(tasks, jobs=2)
-    assert single == pooled and len(single) == 2 * 3
+    assert single == pooled and len(single) == 2 * 2 * 3
     path = write_table(tmp_path / 'table.csv', single)
     assert read_table(path) == single
     pandas = pytest.importorskip('pandas')
     frame = pandas.read_csv(path)
-    assert list(frame.columns) == list(TABLE_COLUMNS) and len(frame) == 6
+    assert list(frame.columns) == list(TABLE_COLUMNS) and len(frame) == 12
+    # on ballast the impact has a track to act on: a lower dynamic load than on a rigid rail
+    by_support = frame.groupby('track_support')['dynamic_load_factor'].max()
+    assert by_support['zhai_2004'] < by_support['rigid']
+    frame = frame[frame['track_support'] == 'rigid']
     # the joint (4 mrad at 90 m, crossed by every axle in the run) lifts the load well above P0
     assert frame['dynamic_load_factor'].min() > 1.3
     # two seeds are two realisations of the roughness: different hub vibration

@@ -13,6 +13,7 @@ ks3_n_per_m: {log_start: 1.0e+6, log_stop: 1.0e+10, count: 3}
 cs3_n_s_per_m: [2.0e+3, 2.0e+4]
 speeds_m_per_s: [22.22]
 excitations: [fra_class_6_metro, fra_class_6_joint]
+track_supports: [rigid, zhai_2004]
 seeds: 2
 duration_s: 6.0
 output_step_s: 0.001
@@ -25,13 +26,15 @@ contact_model: linear
                  '--jobs', '1'])
     assert code == 0, capsys.readouterr().err
     lines = (out / 'design_table.csv').read_text().splitlines()
-    assert len(lines) == 1 + 3 * 2 * 2 * 2
+    assert len(lines) == 1 + 3 * 2 * 2 * 2 * 2
     report = (out / 'report.md').read_text()
-    assert '## fra_class_6_metro' in report and '## fra_class_6_joint' in report
+    for section in ('fra_class_6_metro on rigid', 'fra_class_6_joint on zhai_2004'):
+        assert f'## {section}' in report
     assert 'distinguishable' in report
     figures = sorted(p.name for p in out.glob('*.png'))
-    assert figures == ['fra_class_6_joint_vs_ks3.png', 'fra_class_6_metro_vs_ks3.png',
-                       'map_dynamic_load_factor.png', 'map_hub_accel_rms_m_per_s2.png']
+    assert figures == [f'{e}_on_{s}_vs_ks3.png' for e in ('fra_class_6_joint', 'fra_class_6_metro')
+                       for s in ('rigid', 'zhai_2004')] + [
+        'map_dynamic_load_factor.png', 'map_hub_accel_rms_m_per_s2.png']
     for name in figures:
         assert f']({name})' in report
 
@@ -39,6 +42,7 @@ contact_model: linear
 @pytest.mark.parametrize('arguments, reason', [
     (['--seeds', '0'], 'seeds: must be in [1, 1000]'),
     (['--excitations', 'cobbles'], "unknown preset 'cobbles'"),
+    (['--track-supports', 'slab'], "unknown track support 'slab'"),
     (['--duration-s', '-1'], 'duration_s: must be > 0'),
     (['--jobs', '0'], '--jobs must be >= 1'),
     (['--config', '/nonexistent.yaml'], 'nonexistent.yaml'),
