@@ -50,7 +50,7 @@ def write_figure(responses: Sequence[P2Response], path: Path, title: str) -> Pat
         top.plot(1e3 * t[inside], 1e-3 * response.contact_force_n[inside], label=label)
         bottom.plot(1e3 * t[inside], 1e-3 * response.track_spring_force_n[inside], label=label)
     top.set_ylabel(f'contact force {responses[0].wheel} (kN)')
-    bottom.set_ylabel('force in the track spring (kN)')
+    bottom.set_ylabel('track-spring force less static (kN)')
     bottom.set_xlabel('time from the joint (ms)')
     top.set_title(title)
     for axis in (top, bottom):
