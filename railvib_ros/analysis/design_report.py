@@ -13,6 +13,8 @@ import numpy as np  # noqa: E402
 
 from railvib_ros.analysis.design import (  # noqa: E402
     DesignDefinition, METRICS, minimising_interval, summarise)
+from railvib_ros.analysis.figures import save_figure  # noqa: E402
+from railvib_ros.analysis.report import write_markdown  # noqa: E402
 from railvib_ros.model.assembly import static_equilibrium  # noqa: E402
 from railvib_ros.model.parameters import VehicleParameters  # noqa: E402
 
@@ -64,7 +66,7 @@ def band_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, excita
                     f'{design.seeds} seeds, band '
                     f'{100 * design.interval:.0f} % of the seeds, bars {100 * design.interval:.0f}'
                     ' % confidence of the mean', fontsize=10)
-    return _save(figure, path)
+    return save_figure(figure, path, dpi=100)
 
 
 def map_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, metric: str,
@@ -96,15 +98,7 @@ def map_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition, metric:
         row[0].set_ylabel('Cs3 (N·s/m)')
     figure.suptitle(f'{METRIC_LABELS[metric]} at {speed * 3.6:.0f} km/h (seed mean; * the '
                     'lowest)', fontsize=10)
-    return _save(figure, path)
-
-
-def _save(figure: Any, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path, dpi=100)
 
 
 def _layer_compression_m(params: VehicleParameters, ks3_n_per_m: float) -> float:
@@ -192,6 +186,4 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
     lines += ['## Figures', '']
     for figure in figures:
         lines.append(f'![{figure.stem}]({os.path.relpath(figure, path.parent)})')
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
-    return path
+    return write_markdown(path, lines)

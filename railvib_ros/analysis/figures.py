@@ -18,16 +18,15 @@ import numpy as np  # noqa: E402
 from railvib_ros.analysis.report import metric_curve  # noqa: E402
 from railvib_ros.analysis.study import SweepResult  # noqa: E402
 
-__all__ = ['bag_time_history_figure', 'max_min_mean_figure', 'metric_figure', 'sweep_figures',
-           'time_history_figure']
-
-_DPI = 110
+__all__ = ['bag_time_history_figure', 'max_min_mean_figure', 'metric_figure', 'save_figure',
+           'sweep_figures', 'time_history_figure']
 
 
-def _save(figure: Any, path: Path) -> Path:
+def save_figure(figure: Any, path: Path, *, dpi: int = 110) -> Path:
+    """Lay out, write (the directory made if needed) and close a figure; its path."""
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
-    figure.savefig(path, dpi=_DPI)
+    figure.savefig(path, dpi=dpi)
     plt.close(figure)
     return path
 
@@ -62,7 +61,7 @@ def time_history_figure(result: SweepResult, preset: str, path: Path) -> Path:
             axis.grid(alpha=0.3)
         axes[row, 1].legend(fontsize=7)
     figure.suptitle(f'{preset}: {study.report_wheel} hub vertical acceleration', fontsize=10)
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def metric_figure(result: SweepResult, preset: str, metrics: Sequence[tuple[str, str]],
@@ -81,7 +80,7 @@ def metric_figure(result: SweepResult, preset: str, metrics: Sequence[tuple[str,
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7)
     figure.suptitle(f'{preset}: {title}', fontsize=10)
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def max_min_mean_figure(result: SweepResult, preset: str, path: Path) -> Path:
@@ -102,7 +101,7 @@ def max_min_mean_figure(result: SweepResult, preset: str, path: Path) -> Path:
             axis.set_xlabel('Ks3 (N/m)')
             axis.grid(alpha=0.3)
     figure.suptitle(f'{preset}: {wheel} hub acceleration max / min / mean', fontsize=10)
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def sweep_figures(result: SweepResult, directory: Path) -> dict[str, list[Path]]:
@@ -153,4 +152,4 @@ def bag_time_history_figure(time_s: np.ndarray, accel_m_per_s2: np.ndarray,
     axes[2].set_xlabel('sim time (s)')
     axes[0].legend(fontsize=6, ncol=4)
     figure.suptitle(title, fontsize=10)
-    return _save(figure, path)
+    return save_figure(figure, path)

@@ -23,7 +23,7 @@ from railvib_ros.model.presets import VehicleConfig
 
 __all__ = ['metric_curve', 'PAPER_FLUCTUATION_MIN_KS3_N_PER_M', 'PAPER_KS3_STEP_N_PER_M',
            'PAPER_RANGE_MIN_KS3_N_PER_M', 'PAPER_SPAN_M_PER_S2', 'REASONS', 'scatter_verdict',
-           'seed_values', 'v_shape', 'V_SHAPE_DEPTH', 'write_report']
+           'seed_values', 'v_shape', 'V_SHAPE_DEPTH', 'write_markdown', 'write_report']
 
 PAPER_RANGE_MIN_KS3_N_PER_M = 2.4e3
 PAPER_FLUCTUATION_MIN_KS3_N_PER_M = (2.1e3, 3.0e3, 3.3e3)
@@ -220,9 +220,14 @@ def write_report(path: Path, result: SweepResult, *, vehicle: VehicleConfig,
                        f'{", ".join(f"{v:.4g}" for v in ranges_at_mid)} m/s²) | '
                        f'{_verdict(decreasing)} |')
         lines += [f'### `{preset}` against the paper', ''] + summary + ['']
-    lines += ['## Why we differ', '', *REASONS, '']
+    lines += ['## Why we differ', '', *REASONS]
+    return write_markdown(path, lines)
+
+
+def write_markdown(path: Path, lines: Sequence[str]) -> Path:
+    """Write ``lines`` as a text file ending in a newline (the directory made if needed)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text('\n'.join(lines), encoding='utf-8')
+    path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
     return path
 
 

@@ -17,6 +17,7 @@ from railvib_ros.analysis.defect_check import (
     DefectResponse, ISOLATED_LENGTH_M, run_defect_check)
 from railvib_ros.cli.common import add_simulation_arguments, add_vehicle_arguments, run_cli
 from railvib_ros.cli.common import simulation_from_arguments
+from railvib_ros.analysis.report import write_markdown
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.track.presets import load_track_config
@@ -30,9 +31,7 @@ _WINDOW_S = (-0.01, 0.03)   # the figure's time around the joint (s)
 
 def write_figure(responses: Sequence[DefectResponse], path: Path, title: str) -> Path:
     """Force under the wheel against the time from the joint, one curve per preset."""
-    import matplotlib
-
-    matplotlib.use('Agg')
+    from railvib_ros.analysis.figures import save_figure   # first: it selects Agg
     import matplotlib.pyplot as plt
 
     figure, axis = plt.subplots(figsize=(8, 4.5))
@@ -49,11 +48,7 @@ def write_figure(responses: Sequence[DefectResponse], path: Path, title: str) ->
     axis.set_title(title)
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path)
 
 
 def write_table(responses: Sequence[DefectResponse], path: Path, header: str) -> Path:
@@ -73,9 +68,7 @@ def write_table(responses: Sequence[DefectResponse], path: Path, header: str) ->
               'hold there for linear contact (the hub as one degree of freedom; Jenkins et al. '
               '1974, P1 on a rigid track); Hertz contact stiffens as the force rises, and its '
               'P1 comes out above them.']
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
-    return path
+    return write_markdown(path, lines)
 
 
 def _run(arguments: argparse.Namespace) -> int:

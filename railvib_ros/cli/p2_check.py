@@ -17,6 +17,7 @@ from typing import Sequence
 from railvib_ros.analysis.p2_check import P2Response, run_p2
 from railvib_ros.cli.common import add_simulation_arguments, add_vehicle_arguments, run_cli
 from railvib_ros.cli.common import simulation_from_arguments
+from railvib_ros.analysis.report import write_markdown
 from railvib_ros.errors import ConfigError
 
 __all__ = ['main', 'write_figure', 'write_table']
@@ -37,9 +38,7 @@ def _floats(text: str) -> list[float]:
 
 def write_figure(responses: Sequence[P2Response], path: Path, title: str) -> Path:
     """Track-spring and contact force against the time from the joint, one pair per run."""
-    import matplotlib
-
-    matplotlib.use('Agg')
+    from railvib_ros.analysis.figures import save_figure   # first: it selects Agg
     import matplotlib.pyplot as plt
 
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
@@ -56,11 +55,7 @@ def write_figure(responses: Sequence[P2Response], path: Path, title: str) -> Pat
     for axis in (top, bottom):
         axis.grid(alpha=0.3)
         axis.legend(fontsize=8)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path)
 
 
 def write_table(rigid: Sequence[P2Response], elastic: Sequence[P2Response], path: Path,
@@ -88,9 +83,7 @@ def write_table(rigid: Sequence[P2Response], elastic: Sequence[P2Response], path
               'plus half wheelset on the linear contact spring on the track layer, the exact '
               'response to the velocity step; Jenkins et al. (1974) idealise the contact as '
               'rigid and the damping to first order. Source: railvib_ros.analysis.p2_check.']
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
-    return path
+    return write_markdown(path, lines)
 
 
 def _run(arguments: argparse.Namespace) -> int:
