@@ -152,15 +152,16 @@ def coerce(value: Any, kind: type, *, item_kind: type = float) -> Any:
     raise TypeError(f'unsupported schema type {kind!r}')
 
 
-def check_keys(data: Any, keys: Sequence[str], *, source: str) -> None:
-    """Check that ``data`` is a mapping with exactly ``keys``.
+def check_keys(data: Any, keys: Sequence[str], *, source: str,
+               optional: Sequence[str] = ()) -> None:
+    """Check that ``data`` is a mapping with exactly ``keys``, and perhaps ``optional`` ones.
 
     Raises:
         ConfigError: ``'<source>: <key>: unknown key'`` or ``'… missing key'``.
     """
     if not isinstance(data, dict):
         raise ConfigError(f'{source}: must be a mapping')
-    unknown = sorted(set(data) - set(keys), key=str)
+    unknown = sorted(set(data) - set(keys) - set(optional), key=str)
     if unknown:
         raise ConfigError(f'{source}: {unknown[0]}: unknown key')
     missing = [key for key in keys if key not in data]
@@ -168,10 +169,10 @@ def check_keys(data: Any, keys: Sequence[str], *, source: str) -> None:
         raise ConfigError(f'{source}: {missing[0]}: missing key')
 
 
-def load_preset_file(path: Path | str | None, default_name: str,
-                     keys: Sequence[str]) -> tuple[Path, dict[str, Any]]:
+def load_preset_file(path: Path | str | None, default_name: str, keys: Sequence[str], *,
+                     optional: Sequence[str] = ()) -> tuple[Path, dict[str, Any]]:
     """Read a preset file (``path``, or the package's ``default_name``) with exactly ``keys``
-    at the top, one of them ``presets``, a non-empty mapping.
+    at the top (and perhaps ``optional`` ones), one of them ``presets``, a non-empty mapping.
 
     Returns:
         The file's path and its mapping.
@@ -181,7 +182,7 @@ def load_preset_file(path: Path | str | None, default_name: str,
     """
     source = Path(path) if path is not None else config_path(default_name)
     data = load_yaml(source)
-    check_keys(data, keys, source=str(source))
+    check_keys(data, keys, source=str(source), optional=optional)
     if not isinstance(data['presets'], dict) or not data['presets']:
         raise ConfigError(f'{source}: presets: must be a non-empty mapping')
     return source, data

@@ -43,7 +43,8 @@ __all__ = ['jenkins_p2_increment_n', 'KINK_POSITION_M', 'P2Response', 'rigid_whe
            'run_p2', 'track_mode_period_s', 'two_mass_p2_increment_n']
 
 KINK_POSITION_M = 1.0
-"""Where the rail turns up, ahead of the reported wheel at the start (m)."""
+"""Where the rail turns up, ahead of the front axle at the start (m); the reported wheel
+meets it after its axle's distance behind the front axle more."""
 
 
 def rigid_wheel_mass_kg(params: VehicleParameters) -> float:

@@ -73,6 +73,9 @@ def write_table(responses: Sequence[DefectResponse], path: Path, header: str) ->
 
 def _run(arguments: argparse.Namespace) -> int:
     params, settings = simulation_from_arguments(arguments)
+    if params.track_support is not None:
+        raise ConfigError('the closed forms defect_check compares with are for a rigid track; '
+                          'for a track support use p2_check')
     track = load_track_config(arguments.track_config)
     presets = [track.preset(name) for name in arguments.track_presets.split(',')]
     try:

@@ -4,11 +4,11 @@ Between changes of Ks3 an output step of the linear-contact model is linear and 
 
     X[n+1] = T·X[n] + W·u[n],        Y[n+1] = O_X·X[n] + O_u·u[n],
 
-X = [q, q̇, q̈] (75 values), u[n] = [r[n·s], …, r[n·s + w − 1]] the step's window of w rail
-samples (8 wheels each; s samples per step) and Y the step's outputs (hub accelerations,
-contact forces, floor accelerations), whose X columns are combinations of T's rows. Stepped in
-Python this costs ~9 µs per step; here a run becomes a few matrix products over all its steps
-and one compiled forward substitution, in four moves.
+X = [q, q̇, q̈] (3n values, 75 on a rigid track), u[n] = [r[n·s], …, r[n·s + w − 1]] the
+step's window of w rail samples (8 wheels each; s samples per step) and Y the step's outputs
+(hub accelerations, contact forces, floor accelerations), whose X columns are combinations of
+T's rows. Stepped in Python this costs ~9 µs per step; here a run becomes a few matrix
+products over all its steps and one compiled forward substitution, in four moves.
 
 1. q̈ is an output, not a state. T's q̈ columns are combinations of its (q, q̇) columns,
    T_q̈ = T_x·Z (the exact propagator never reads q̈: Z = 0; Newmark's map annihilates

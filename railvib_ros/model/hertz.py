@@ -52,10 +52,10 @@ class HertzStep:
 
 @dataclass(frozen=True)
 class _Level:
-    # per sub-step j: [Φ | G_j | Γ_start] (50 × (50 + (degree + 1)·8 + 8)) on
+    # per sub-step j: [Φ | G_j | Γ_start] (2n × (2n + (degree + 1)·8 + 8)) on
     # [q, q̇, rail polynomial of the interval, g at the sub-step start]
-    linear_step: np.ndarray     # (sub-steps, 50, …)
-    from_end: np.ndarray        # (50×8) from g at the sub-step end
+    linear_step: np.ndarray     # (sub-steps, 2n, …)
+    from_end: np.ndarray        # (2n×8) from g at the sub-step end
     end_powers: np.ndarray      # (sub-steps, degree + 1): s^p at each sub-step end
     hub_from_end: np.ndarray    # F = S·from_end (8×8)
 
@@ -98,7 +98,7 @@ class HertzStepper:
             m.mass, m.stiffness, m.damping, load, interval_s / count, max(degree, 1))
         wheels = m.contact_selection.shape[0]
         dofs = m.dof_count
-        rail_gammas = gammas[:degree + 1, :2 * dofs, :wheels]    # (q, 50, 8)
+        rail_gammas = gammas[:degree + 1, :2 * dofs, :wheels]    # (q, 2n, 8)
         g_start = gammas[0, :2 * dofs, wheels:]
         g_slope = gammas[1, :2 * dofs, wheels:]
         # sub-step j of n covers s = (j + σ)/n: r = Σ_p u_p ((j + σ)/n)^p = Σ_q σ^q (T_j u)_q

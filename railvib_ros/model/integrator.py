@@ -1,8 +1,9 @@
 """Time integration of the 25-DOF model: an exact propagator and Newmark-β.
 
-The state is X = [q, q̇, q̈] (75 values, deviations from static equilibrium). Between its
-samples the rail is a polynomial of a window of samples (:mod:`railvib_ros.model.reconstruction`),
-so for linear contact every scheme is one linear map over one output step,
+The state is X = [q, q̇, q̈] (3n values, 75 for the vehicle on a rigid track; deviations from
+static equilibrium). Between its samples the rail is a polynomial of a window of samples
+(:mod:`railvib_ros.model.reconstruction`), so for linear contact every scheme is one linear
+map over one output step,
 
     X⁺ = T·X + W·[r_a, …, r_b],
 
@@ -217,8 +218,8 @@ class LinearPropagator:
     """One output step of the linear-contact model: X⁺ = T·X + W·[r_a, …] on a sample window.
 
     Attributes:
-        transition: T (75×75).
-        input_map: W (75×8·window) on the step's window of rail samples (time order, the 8
+        transition: T (3n×3n).
+        input_map: W (3n×8·window) on the step's window of rail samples (time order, the 8
             wheels of each sample together; see :func:`compose_intervals`).
         step_matrix: [T | W], so that one product with [X, window] is the whole step.
         end_weights: (window,) weights of the window's samples in the rail at the step's end

@@ -20,8 +20,10 @@ __all__ = ['load_vehicle_config', 'logger', 'static_deflection_warning', 'VEHICL
            'VehicleConfig']
 
 VEHICLE_FILE = 'vehicle.yaml'
-_TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'default_track_support',
-             'track_supports', 'simulation', 'schemes')
+_TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'simulation', 'schemes')
+# a vehicle file without them (version 0.1's) runs on the rigid track
+_TRACK_KEYS = ('default_track_support', 'track_supports')
+_RIGID = 'rigid'
 _SPREAD_SCHEMA = {'sleeper_spacing_m': Field(float, positive),
                   'rail_bending_stiffness_n_m2': Field(float, positive)}
 logger = logging.getLogger(__name__)
@@ -119,7 +121,7 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
     Raises:
         ConfigError: one line naming the file and the offending key.
     """
-    source, data = load_preset_file(path, VEHICLE_FILE, _TOP_KEYS)
+    source, data = load_preset_file(path, VEHICLE_FILE, _TOP_KEYS, optional=_TRACK_KEYS)
     presets = {
         name: VehicleParameters(**validate(values, VEHICLE_SCHEMA,
                                            source=f'{source}: presets.{name}'))
@@ -138,7 +140,7 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
                        for v in table2)):
         raise ConfigError(f'{source}: table2_ks3_n_per_m: must be a list of numbers > 0')
-    supports = data['track_supports']
+    supports = data.get('track_supports', {_RIGID: {'layers': []}})
     if not isinstance(supports, dict) or not supports:
         raise ConfigError(f'{source}: track_supports: must be a non-empty mapping of names')
     config = VehicleConfig(source=source, presets=presets,
@@ -148,7 +150,8 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
                            track_supports={str(name): _track_support(
                                str(name), values, f'{source}: track_supports.{name}')
                                for name, values in supports.items()},
-                           default_track_support=str(data['default_track_support']))
+                           default_track_support=str(data.get('default_track_support',
+                                                              _RIGID)))
     if config.default_preset not in presets:
         raise ConfigError(f'{source}: default_preset: unknown preset {config.default_preset!r}')
     if config.default_track_support not in config.track_supports:
@@ -161,8 +164,7 @@ def _track_support(name: str, values: object, source: str) -> TrackSupport | Non
     """A ``track_supports`` entry: ``layers`` (per wheel, or per rail seat with ``spread``)."""
     if not isinstance(values, dict):
         raise ConfigError(f'{source}: must be a mapping with layers (and spread)')
-    check_keys(values, ('layers', 'spread') if 'spread' in values else ('layers',),
-               source=source)
+    check_keys(values, ('layers',), source=source, optional=('spread',))
     if not isinstance(values['layers'], list):
         raise ConfigError(f'{source}: layers: must be a list of layers, rail first')
     layers = tuple(TrackLayer(**validate(layer, TRACK_LAYER_SCHEMA,

@@ -61,7 +61,8 @@ def test_command_writes_the_figure_and_the_table(tmp_path, capsys):
 
 @pytest.mark.parametrize('arguments, reason', [
     (['--track-presets', 'fra_class_5_metro'], 'needs exactly one dipped joint'),
-    (['--track-presets', 'nowhere'], 'nowhere')])
+    (['--track-presets', 'nowhere'], 'nowhere'),
+    (['--track-support', 'zhai_2004'], 'for a track support use p2_check')])
 def test_bad_input_is_one_line(tmp_path, capsys, arguments, reason):
     assert defect_check.main(arguments + ['--output-dir', str(tmp_path)]) == 2
     err = capsys.readouterr().err

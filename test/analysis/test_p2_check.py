@@ -54,7 +54,7 @@ def test_p2_of_a_rigid_wheel_is_that_of_the_two_mass_system(speed_m_per_s, total
                       total_angle_rad=total_angle_rad)
     assert response.p2_increment_n == pytest.approx(response.two_mass_increment_n, rel=0.01)
     # with the real contact spring (k_H 1.55e9 N/m) the formula, for a rigid contact, comes
-    # out 6-7 % below
+    # out 6 % below the two-mass system, ~6.5 % below the model without primary damper
     ratio = response.p2_increment_n / response.jenkins_increment_n
     assert 1.05 < ratio < 1.09, ratio
 

@@ -150,6 +150,16 @@ def test_a_bad_track_support_is_one_line(tmp_path, entry, reason):
     assert '\n' not in message and 'track_supports.bad' in message and reason in message
 
 
+def test_a_vehicle_file_without_track_supports_runs_on_the_rigid_track(tmp_path):
+    # version 0.1's vehicle.yaml had neither key
+    data = yaml.safe_load(config_path('vehicle.yaml').read_text())
+    del data['track_supports'], data['default_track_support']
+    path = tmp_path / 'vehicle.yaml'
+    path.write_text(yaml.safe_dump(data))
+    config = load_vehicle_config(path)
+    assert config.preset().track_support is None and list(config.track_supports) == ['rigid']
+
+
 def test_an_unknown_track_support_lists_the_known(vehicle_config):
     with pytest.raises(ConfigError, match='jenkins_1974.*rigid.*zhai_2004'):
         vehicle_config.preset('physical', track_support='concrete_slab')
