@@ -12,7 +12,8 @@
 
   <!-- every module the package imports (test/test_package_xml.py checks it); threadpoolctl
        is optional (no rosdep key): without it the executables limit BLAS threads through the
-       environment only -->
+       environment only; so is finufft (long rail profiles by a non-uniform FFT, else the
+       phasor table) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -1,4 +1,6 @@
-"""Track synthesis throughput: streaming 10 ms chunks of both rails vs real time, one core.
+"""Track synthesis throughput: streaming 10 ms chunks of both rails vs real time, one core;
+and a whole run's input for the four axles at once (offline), by the non-uniform FFT
+(finufft) against the phasor table, interleaved in this process.
 
 Run: ``.venv/bin/python benchmarks/bench_track.py``. OpenBLAS is limited to one thread before
 numpy loads so the figure is for one core. A "sample" is one position with both rails.
@@ -10,6 +12,7 @@ import os
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 
+import sys  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
 
@@ -42,6 +45,28 @@ def direct_rate(synth: RailProfileSynthesizer, count: int = 20_000) -> float:
     return count / (time.perf_counter() - begin)
 
 
+def whole_run_ms(synth: RailProfileSynthesizer, count: int, step_m: float, *,
+                 table: bool, repeats: int = 5) -> float:
+    """Best of ``repeats`` (ms): ``count`` samples from the four axles' starts at once, by
+    the phasor table (finufft hidden) or by the non-uniform FFT."""
+    starts = np.array([0.0, -2.5, -18.0, -20.5]) + 25.0
+    hidden = sys.modules.get('finufft')
+    best = float('inf')
+    try:
+        if table:
+            sys.modules['finufft'] = None  # type: ignore[assignment]
+        for _ in range(repeats):
+            begin = time.perf_counter()
+            synth.evaluate_uniform_many(starts, count, step_m)
+            best = min(best, time.perf_counter() - begin)
+    finally:
+        if hidden is None:
+            sys.modules.pop('finufft', None)
+        else:
+            sys.modules['finufft'] = hidden
+    return 1e3 * best
+
+
 def main() -> int:
     """Print the table; return 0 if >= 20x real time at 10 kHz with the shipped presets."""
     config = load_track_config()
@@ -65,6 +90,18 @@ def main() -> int:
                     ok &= samples / 10000 >= TARGET_RATIO_AT_10_KHZ or rate < 10000
     print('target: >= 20x real time at 10 kHz (200000 samples/s, both rails):',
           'met' if ok else 'NOT met')
+    preset = config.preset('paper_condition_1')
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        synth = RailProfileSynthesizer.from_preset(preset)
+    print(f'\nwhole run, 4 axles, M = {synth.frequencies_rad_per_m.size}: '
+          f'{"samples":>8} {"table (ms)":>10} {"NUFFT (ms)":>10} {"ratio":>6}')
+    for seconds, rate in ((12.0, 1000.0), (12.0, 10_000.0)):
+        count = int(seconds * rate)
+        step_m = preset.speed_m_per_s / rate
+        times = [whole_run_ms(synth, count, step_m, table=table) for table in (True, False)]
+        print(f'{f"{seconds:g} s at {rate / 1000:g} kHz":>36} {count:>8} {times[0]:>10.1f} '
+              f'{times[1]:>10.1f} {times[0] / times[1]:>6.1f}')
     return 0 if ok else 1
 
 

@@ -19,7 +19,7 @@ KEYS = {
     'flake8': 'python3-flake8', 'pandas': 'python3-pandas',
 }
 """Module → rosdep key where they differ; a ROS package's key is its name."""
-OPTIONAL = {'threadpoolctl', 'mcap', 'mcap_ros2', 'dask'}
+OPTIONAL = {'threadpoolctl', 'mcap', 'mcap_ros2', 'dask', 'finufft'}
 """Imported only where present (no rosdep key): an ImportError is handled, or the test skips."""
 ROS_PACKAGES = {'rclpy', 'std_msgs', 'geometry_msgs', 'rosgraph_msgs', 'rcl_interfaces',
                 'builtin_interfaces', 'ament_index_python', 'launch', 'launch_ros',

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 
 import numpy as np
@@ -167,6 +168,24 @@ def test_many_starts_in_one_pass_equal_direct_evaluation_at_each():
     np.testing.assert_allclose(heights[..., 0], direct_left, rtol=0, atol=1e-12)
     np.testing.assert_allclose(heights[..., 1], direct_right, rtol=0, atol=1e-12)
     assert np.all(heights[positions < -20.0] == 0.0)   # before the fade-in: level rail
+
+
+@pytest.mark.parametrize('with_finufft', [True, False])
+def test_a_long_run_from_many_starts_equals_direct_evaluation(monkeypatch, with_finufft):
+    # from 4096 samples on the sums come from a non-uniform FFT (finufft, when installed):
+    # the same as the direct sum of the cosines to 1e-12 m (the profile's peak is ~1e-2 m);
+    # without finufft the phasor table gives them
+    if with_finufft:
+        pytest.importorskip('finufft', reason='finufft not installed (optional)')
+    else:
+        monkeypatch.setitem(sys.modules, 'finufft', None)    # import finufft fails
+    synth = fra4(seed=5, fade_in_start_m=-20.0, fade_in_length_m=30.0)
+    starts = np.array([3.0, 0.5, -15.0, -17.5])
+    positions, heights = synth.evaluate_uniform_many(starts, 5001, 0.0222)
+    direct_left, direct_right = synth.evaluate(positions)
+    np.testing.assert_allclose(heights[..., 0], direct_left, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(heights[..., 1], direct_right, rtol=0, atol=1e-12)
+    assert np.abs(direct_left).max() > 1e-3
 
 
 def test_far_apart_stretches_are_decorrelated():
