@@ -18,6 +18,14 @@ def test_model_info_prints_load_sag_and_modes(capsys):
     assert out.count(' Hz ') == 25      # one line per mode
 
 
+def test_model_info_on_a_track_support_prints_its_layers_and_modes(capsys):
+    assert model_info.main(['--preset', 'physical', '--track-support', 'zhai_2004']) == 0
+    out = capsys.readouterr().out
+    assert 'zhai_2004, static stiffness under a wheel 81.3 MN/m' in out
+    assert 'rail_axle1_left_bounce' in out and 'ballast_axle1_left_bounce' in out
+    assert out.count(' Hz ') == 25 + 3 * 8   # the vehicle's modes and the track's
+
+
 def test_model_info_warns_for_as_printed_preset(capsys):
     assert model_info.main(['--preset', 'paper_as_printed']) == 0
     assert 'WARNING: absurd static deflection' in capsys.readouterr().out
