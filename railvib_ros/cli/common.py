@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from typing import Callable, Sequence
 
@@ -12,8 +13,32 @@ from railvib_ros.model.parameters import (
 from railvib_ros.model.reconstruction import Reconstruction
 from railvib_ros.model.presets import load_vehicle_config
 
-__all__ = ['add_simulation_arguments', 'add_vehicle_arguments', 'run_cli',
-           'simulation_from_arguments']
+__all__ = ['add_simulation_arguments', 'add_vehicle_arguments', 'integer_list', 'name_list',
+           'positive_float_list', 'run_cli', 'simulation_from_arguments']
+
+
+def positive_float_list(text: str) -> list[float]:
+    """An option's comma-separated numbers, each finite and > 0 (argparse ``type``)."""
+    try:
+        values = [float(item) for item in text.split(',') if item.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a comma-separated list of numbers: {text!r}')
+    if not values or any(not math.isfinite(v) or v <= 0 for v in values):
+        raise argparse.ArgumentTypeError(f'need numbers > 0: {text!r}')
+    return values
+
+
+def name_list(text: str) -> list[str]:
+    """An option's comma-separated names, blanks dropped (argparse ``type``)."""
+    return [item.strip() for item in text.split(',') if item.strip()]
+
+
+def integer_list(text: str) -> list[int]:
+    """An option's comma-separated integers (argparse ``type``)."""
+    try:
+        return [int(item) for item in text.split(',') if item.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a comma-separated list of integers: {text!r}')
 
 
 def run_cli(name: str, body: Callable[[argparse.Namespace], int],

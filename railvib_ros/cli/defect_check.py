@@ -15,8 +15,9 @@ from typing import Sequence
 
 from railvib_ros.analysis.defect_check import (
     DefectResponse, ISOLATED_LENGTH_M, run_defect_check)
-from railvib_ros.cli.common import add_simulation_arguments, add_vehicle_arguments, run_cli
-from railvib_ros.cli.common import simulation_from_arguments
+from railvib_ros.cli.common import (
+    add_simulation_arguments, add_vehicle_arguments, name_list, run_cli,
+    simulation_from_arguments)
 from railvib_ros.analysis.report import write_markdown
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.presets import load_vehicle_config
@@ -77,7 +78,7 @@ def _run(arguments: argparse.Namespace) -> int:
         raise ConfigError('the closed forms defect_check compares with are for a rigid track; '
                           'for a track support use p2_check')
     track = load_track_config(arguments.track_config)
-    presets = [track.preset(name) for name in arguments.track_presets.split(',')]
+    presets = [track.preset(name) for name in arguments.track_presets]
     try:
         responses = run_defect_check(params, settings, presets)
     except ValueError as exc:
@@ -106,7 +107,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``defect_check``."""
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--track-presets', default=','.join(DEFAULT_PRESETS),
+    parser.add_argument('--track-presets', type=name_list, default=list(DEFAULT_PRESETS),
                         help='comma-separated track presets, one dipped joint each')
     parser.add_argument('--track-config', help='track YAML (default: the package\'s own)')
     parser.add_argument('--output-dir', default='defect_check_out',

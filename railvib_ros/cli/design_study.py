@@ -25,7 +25,7 @@ from typing import Sequence
 
 from railvib_ros.analysis.design import (
     load_design, run_design, run_design_on_dask, tasks_of, timed, write_table)
-from railvib_ros.cli.common import run_cli
+from railvib_ros.cli.common import name_list, run_cli
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.track.presets import load_track_config
@@ -34,10 +34,6 @@ __all__ = ['main', 'PROG']
 
 PROG = 'design_study'
 CONNECT_TIMEOUT_S = 5.0   # longest wait for a --scheduler to answer
-
-
-def _names(text: str) -> list[str]:
-    return [item.strip() for item in text.split(',') if item.strip()]
 
 
 def _run(arguments: argparse.Namespace) -> int:
@@ -96,8 +92,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--vehicle-config', help='vehicle YAML (default: the package\'s)')
     parser.add_argument('--track-config', help='track YAML (default: the package\'s)')
     parser.add_argument('--seeds', type=int, help='seeds per grid point')
-    parser.add_argument('--excitations', type=_names, help='track presets, comma-separated')
-    parser.add_argument('--track-supports', type=_names,
+    parser.add_argument('--excitations', type=name_list, help='track presets, comma-separated')
+    parser.add_argument('--track-supports', type=name_list,
                         help='track supports of vehicle.yaml, comma-separated')
     parser.add_argument('--duration-s', type=float, help='model time per run (s)')
     parser.add_argument('--engine', choices=('dask', 'processes'), default='dask',

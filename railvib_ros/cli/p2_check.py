@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Sequence
 
 from railvib_ros.analysis.p2_check import P2Response, run_p2
-from railvib_ros.cli.common import add_simulation_arguments, add_vehicle_arguments, run_cli
-from railvib_ros.cli.common import simulation_from_arguments
+from railvib_ros.cli.common import (
+    add_simulation_arguments, add_vehicle_arguments, positive_float_list, run_cli,
+    simulation_from_arguments)
 from railvib_ros.analysis.report import write_markdown
 from railvib_ros.errors import ConfigError
 
@@ -24,16 +25,6 @@ __all__ = ['main', 'write_figure', 'write_table']
 
 PROG = 'p2_check'
 _WINDOW_S = (-0.005, 0.03)   # the figure's time around the joint (s)
-
-
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(item) for item in text.split(',')]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a comma-separated list of numbers: {text!r}')
-    if not values or min(values) <= 0:
-        raise argparse.ArgumentTypeError(f'values must be > 0: {text!r}')
-    return values
 
 
 def write_figure(responses: Sequence[P2Response], path: Path, title: str) -> Path:
@@ -124,14 +115,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``p2_check``."""
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--speeds', type=_floats, default=[10.0, 20.0, 30.0],
+    parser.add_argument('--speeds', type=positive_float_list, default=[10.0, 20.0, 30.0],
                         help='running speeds (m/s, comma-separated)')
-    parser.add_argument('--angles', type=_floats, default=[0.002, 0.004, 0.006],
+    parser.add_argument('--angles', type=positive_float_list, default=[0.002, 0.004, 0.006],
                         help='joint total angles 2α (rad, comma-separated)')
     parser.add_argument('--rigid-ks3', type=float, default=1e11,
                         help='Ks3 of the rigid wheel (N/m)')
-    parser.add_argument('--ks3-values', type=_floats, default=[1e7, 3e7, 1e8, 3e8, 1e9, 1e10],
-                        help='Ks3 of the elastic-wheel runs (N/m, comma-separated)')
+    parser.add_argument('--ks3-values', type=positive_float_list,
+                        default=[1e7, 3e7, 1e8, 3e8, 1e9, 1e10], help='Ks3 of the elastic-wheel runs (N/m, comma-separated)')
     parser.add_argument('--output-dir', default='p2_check_out',
                         help='where the figure and the table go')
     add_vehicle_arguments(parser)

@@ -29,7 +29,7 @@ import numpy as np
 
 from railvib_ros.analysis.study import (
     build_tasks, load_study, run_sweep, StudyDefinition, write_metrics_csv)
-from railvib_ros.cli.common import run_cli
+from railvib_ros.cli.common import integer_list, name_list, positive_float_list, run_cli
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.presets import load_vehicle_config
@@ -40,27 +40,6 @@ __all__ = ['build_parser', 'main', 'PROG', 'study_from_arguments']
 PROG = 'sweep'
 
 
-def _float_list(text: str) -> list[float]:
-    try:
-        values = [float(item) for item in text.split(',') if item.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a comma-separated list of numbers: {text!r}')
-    if not values or any(not np.isfinite(v) or v <= 0 for v in values):
-        raise argparse.ArgumentTypeError(f'need numbers > 0: {text!r}')
-    return values
-
-
-def _name_list(text: str) -> list[str]:
-    return [item.strip() for item in text.split(',') if item.strip()]
-
-
-def _int_list(text: str) -> list[int]:
-    try:
-        return [int(item) for item in text.split(',') if item.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a comma-separated list of integers: {text!r}')
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Return the command-line parser."""
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
@@ -68,11 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--study', help='study YAML (default: the package\'s study.yaml)')
     parser.add_argument('--vehicle-config', help='vehicle YAML (default: the package\'s)')
     parser.add_argument('--track-config', help='track YAML (default: the package\'s)')
-    parser.add_argument('--presets', type=_name_list, help='vehicle presets, comma-separated')
-    parser.add_argument('--ks3', type=_float_list, metavar='N_PER_M,...',
+    parser.add_argument('--presets', type=name_list, help='vehicle presets, comma-separated')
+    parser.add_argument('--ks3', type=positive_float_list, metavar='N_PER_M,...',
                         help='Ks3 values (N/m) for every preset, instead of Table 2')
-    parser.add_argument('--conditions', type=_name_list, help='track presets, comma-separated')
-    parser.add_argument('--seeds', type=_int_list, help='synthesis seeds, comma-separated')
+    parser.add_argument('--conditions', type=name_list, help='track presets, comma-separated')
+    parser.add_argument('--seeds', type=integer_list, help='synthesis seeds, comma-separated')
     parser.add_argument('--duration-s', type=float, help='model time per run (s)')
     parser.add_argument('--integrator', choices=[i.value for i in Integrator])
     parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
