@@ -122,7 +122,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--rigid-ks3', type=float, default=1e11,
                         help='Ks3 of the rigid wheel (N/m)')
     parser.add_argument('--ks3-values', type=positive_float_list,
-                        default=[1e7, 3e7, 1e8, 3e8, 1e9, 1e10], help='Ks3 of the elastic-wheel runs (N/m, comma-separated)')
+                        default=[1e7, 3e7, 1e8, 3e8, 1e9, 1e10],
+                        help='Ks3 of the elastic-wheel runs (N/m, comma-separated)')
     parser.add_argument('--output-dir', default='p2_check_out',
                         help='where the figure and the table go')
     add_vehicle_arguments(parser)
