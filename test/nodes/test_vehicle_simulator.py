@@ -400,10 +400,17 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
         assert stamps[topic][0] == stamps[graph.TYPED_TOPICS[0]][0], topic
         np.testing.assert_array_equal(np.diff(stamps[topic]), 1_000_000)
     # the model kept pace with the wall clock: its steps run on absolute 1 ms deadlines and
-    # a loop more than max_catch_up_s behind would skip steps (when the recorder received
-    # them says nothing about that: on a loaded host it lags by seconds and catches up)
+    # a loop more than max_catch_up_s behind skips deadlines (when the recorder received
+    # them says nothing about that: on a loaded host it lags by seconds and catches up).
+    # Only a stall of the whole VM that long may do it (the host has frozen this one for a
+    # full second: docs/benchmarks.md, "Timing on this machine"), and then by no more than
+    # the stall's steps; no data is lost either way (the counts and stamps above)
     status = probe.statuses[-1]
-    assert status['skipped_steps'] == 0, status
+    catch_up_s = node_defaults(SIM)['max_catch_up_s']
+    if status['lateness_max_s'] < catch_up_s:
+        assert status['skipped_steps'] == 0, status
+    else:
+        assert status['skipped_steps'] <= 1000 * status['lateness_max_s'] + 1, status
     # no lasting starvation (a stall longer than the generator's lead may empty the queue
     # for a few ms; the stamps above stay gapless either way)
     assert status['starved_s'] < 0.1, status
