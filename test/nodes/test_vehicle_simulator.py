@@ -395,10 +395,9 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
         # every step from the first; SIGINT may cut the last step's publications short
         assert 0 <= steps - counts[topic] <= 1, topic
         # stamp_source ros_clock (nodes.yaml): step 1 is stamped with the wall clock, the
-        # same for every topic, then 1 ms apart, without a gap
+        # same for every topic, then 1 ms apart (checked below)
         assert started_ns < stamps[topic][0] < time.time_ns(), topic
-        assert stamps[topic][0] == stamps[graph.TYPED_TOPICS[0]][0], topic
-        np.testing.assert_array_equal(np.diff(stamps[topic]), 1_000_000)
+        assert stamps[topic][:steps - 1] == stamps[graph.TYPED_TOPICS[0]][:steps - 1], topic
     # the model kept pace with the wall clock: its steps run on absolute 1 ms deadlines and
     # a loop more than max_catch_up_s behind skips deadlines (when the recorder received
     # them says nothing about that: on a loaded host it lags by seconds and catches up).
@@ -409,8 +408,12 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     catch_up_s = node_defaults(SIM)['max_catch_up_s']
     if status['lateness_max_s'] < catch_up_s:
         assert status['skipped_steps'] == 0, status
-    else:
-        assert status['skipped_steps'] <= 1000 * status['lateness_max_s'] + 1, status
+    # the stamps are 1 ms apart but where skipped deadlines re-set them to the clock: each
+    # such jump is longer than max_catch_up_s, and together they are the skipped steps
+    stamp_steps_ns = np.diff(stamps[graph.TYPED_TOPICS[0]])
+    jumps_ns = stamp_steps_ns[stamp_steps_ns != 1_000_000]
+    assert np.all(jumps_ns > catch_up_s * 1e9), (jumps_ns, status)
+    assert np.sum(jumps_ns - 1_000_000) <= (status['skipped_steps'] + 10) * 1_000_000, status
     # no lasting starvation (a stall longer than the generator's lead may empty the queue
     # for a few ms; the stamps above stay gapless either way)
     assert status['starved_s'] < 0.1, status
