@@ -6,12 +6,14 @@ Every consumer publishes a progress report (JSON in std_msgs/String on the absol
 - a simulator: the stream it steps on and the index of the last stream sample it has taken,
   ``{"node": "/car1/vehicle_simulator", "stream": "<id>", "consumed": 1234}``;
 - a recorder: per recorded step topic, the run id and the step index of the last record it
-  has received, ``{"node": "/bag_recorder", "steps": {"/car1/railvib/vehicle/step":
-  [run_id, 1234]}}``.
+  has received, and per recorded stamped topic (the per-wheel outputs) the header stamp of
+  the last message (ns), ``{"node": "/bag_recorder", "steps": {"/car1/railvib/vehicle/step":
+  [run_id, 1234]}, "stamps": {"/car1/railvib/vehicle/contact_force/axle1_left": 1234000000}}``.
 
 The generator sends a sample only while it is at most a window ahead of the slowest simulator
 that reports on its stream; a lock-step simulator takes a step only while it is at most a
-window ahead of the slowest recorder that reports receiving its records. So a lock-step run
+window ahead of the slowest recorder that reports receiving its records, on the step topic
+and on every per-wheel topic (by the stamps it gave them). So a lock-step run
 goes as fast as the slowest node, and nothing overflows a queue: no message is dropped for
 any speed. Reports older than :data:`FRESH_S` are ignored, so a consumer that dies stops
 holding the graph back. No ROS import here (the nodes adapt it).
@@ -41,10 +43,12 @@ def simulator_report(node: str, stream_id: str, consumed_index: int) -> str:
     return json.dumps({'node': node, 'stream': stream_id, 'consumed': consumed_index})
 
 
-def recorder_report(node: str, steps: dict[str, tuple[int, int]]) -> str:
-    """A recorder's progress report: step topic -> (run id, last step index received)."""
+def recorder_report(node: str, steps: dict[str, tuple[int, int]],
+                    stamps: dict[str, int] | None = None) -> str:
+    """A recorder's progress report: step topic -> (run id, last step index received);
+    stamped topic -> the last stamp received (ns)."""
     return json.dumps({'node': node, 'steps': {topic: list(last) for topic, last in
-                                               steps.items()}})
+                                               steps.items()}, 'stamps': stamps or {}})
 
 
 @dataclass
@@ -59,6 +63,7 @@ class ProgressBook:
     _consumed: dict[str, tuple[str, int, float]] = field(default_factory=dict)
     _received: dict[str, tuple[dict[str, tuple[int, int]], float]] = field(
         default_factory=dict)
+    _stamps: dict[str, tuple[dict[str, int], float]] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
     def add(self, text: str, now_s: float) -> bool:
@@ -73,8 +78,11 @@ class ProgressBook:
             else:
                 received = ({str(topic): (int(run), int(index)) for topic,
                              (run, index) in report['steps'].items()}, now_s)
+                stamps = ({str(topic): int(stamp) for topic, stamp
+                           in report.get('stamps', {}).items()}, now_s)
                 with self._lock:
                     self._received[node] = received
+                    self._stamps[node] = stamps
         except (ValueError, TypeError, KeyError, AttributeError):
             return False
         return True
@@ -96,3 +104,13 @@ class ProgressBook:
         indices = [steps[topic][1] for steps, at in reports
                    if now_s - at <= FRESH_S and topic in steps and steps[topic][0] == run_id]
         return min(indices) if indices else None
+
+    def stamp(self, topic: str, since_ns: int, now_s: float) -> int | None:
+        """The least last stamp on ``topic`` among the fresh recorders that report one of at
+        least ``since_ns`` (a stamp of this run: an earlier one is another run's); None if
+        none does."""
+        with self._lock:
+            reports = tuple(self._stamps.values())
+        stamps = [stamps[topic] for stamps, at in reports
+                  if now_s - at <= FRESH_S and stamps.get(topic, -1) >= since_ns]
+        return min(stamps) if stamps else None

@@ -30,10 +30,26 @@ def test_recorders_count_only_for_the_run_they_received():
     assert book.received(topic, 7, FRESH_S + 0.1) is None
 
 
+def test_the_slowest_recorder_of_a_per_wheel_topic_by_the_stamps_of_this_run():
+    book = ProgressBook()
+    topic = '/railvib/vehicle/contact_force/axle1_left'
+    assert book.add(recorder_report('/bag_recorder', {}, {topic: 5_000_000}), 0.0)
+    assert book.add(recorder_report('/other', {}, {topic: 3_000_000}), 0.0)
+    assert book.add(recorder_report('/old', {}, {topic: 900_000}), 0.0)
+    # the run's first stamp was 1 ms: /old's last message is another run's, it does not count
+    assert book.stamp(topic, 1_000_000, 0.5) == 3_000_000
+    assert book.stamp('/railvib/vehicle/contact_force/axle2_left', 1_000_000, 0.5) is None
+    assert book.stamp(topic, 1_000_000, FRESH_S + 0.1) is None
+    # a recorder of 0.2, which reports no stamps, holds no per-wheel topic back
+    assert book.add('{"node": "/r", "steps": {"/railvib/vehicle/step": [1, 5]}}', 0.0)
+    assert book.stamp(topic, 1_000_000, 0.5) == 3_000_000
+
+
 def test_malformed_reports_are_refused():
     book = ProgressBook()
     for text in ('', 'null', '[1]', '{"node": "/n"}', '{"node": "/n", "steps": {"t": [1]}}',
-                 '{"node": "/n", "stream": "a", "consumed": "x"}'):
+                 '{"node": "/n", "stream": "a", "consumed": "x"}',
+                 '{"node": "/n", "steps": {}, "stamps": {"t": "x"}}'):
         assert not book.add(text, 0.0), text
     assert book.consumed('a', 0.0) is None
 

@@ -10,9 +10,9 @@ The bag is written crash-safe (:class:`railvib_ros.recording.CrashSafeWriter`): 
 ``checkpoint_period_s`` of wall time what was received is put on disk and ``metadata.yaml`` kept
 current, so after a kill -9 ``bag_repair`` (or ``analyze --repair``) recovers all but the last
 checkpoint period. For flow control (:mod:`railvib_ros.flow`) it reports, for every step topic,
-the run id and step index of the last record received: a lock-step simulator never gets more
-than ``OUTPUT_WINDOW_STEPS`` ahead of it, so a slow recorder slows the run instead of losing
-records.
+the run id and step index of the last record received, and for every per-wheel topic the
+stamp of the last message: a lock-step simulator never gets more than ``OUTPUT_WINDOW_STEPS``
+ahead of it on any of them, so a slow recorder slows the run instead of losing messages.
 
 Parameters (all read-only, from ``config/nodes.yaml`` section ``bag_recorder``):
     bag_path (string): bag directory to create; empty → ``rosbag2_<UTC time>`` in the cwd.
@@ -47,6 +47,7 @@ from railvib_ros.nodes.parameters import (
 from railvib_ros.health import recorder_health
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessReporter
+from railvib_ros.nodes.serialized import header_stamp_ns
 from railvib_ros.recording import CrashSafeWriter, STORAGES
 from railvib_ros.step_record import run_and_step_of
 
@@ -131,6 +132,7 @@ class BagRecorder(Node):
         # a latched topic's last message is recorded whenever the recorder started
         # flow control (railvib_ros.flow): how far each step topic's records have come in
         self._last_steps: dict[str, tuple[int, int]] = {}
+        self._last_stamps: dict[str, int] = {}     # and the per-wheel outputs' stamps (ns)
         self._reported_at = 0.0
         # reported from the step records' callback (no further timer: the events executor
         # has been seen to abort at shutdown with many short timers)
@@ -138,8 +140,7 @@ class BagRecorder(Node):
         for topic in wanted:
             connection = self._writer.add_connection(topic, types[topic], typestore)
             self.create_subscription(classes[topic], topic, self._writer_callback(
-                                         connection, steps_of=topic if graph.root_name(topic)
-                                         == graph.STEP_TOPIC else None),
+                                         connection, topic=topic, kind=graph.root_name(topic)),
                                      LATCHED_QOS if graph.root_name(topic) in graph.LATCHED_TOPICS
                                      else qos, raw=True)
         # wall time, so that checkpoints go on with use_sim_time and no /clock
@@ -164,13 +165,14 @@ class BagRecorder(Node):
         if now - self._reported_at >= REPORT_PERIOD_S:
             self._reported_at = now
             self._progress_publisher.publish(String(data=recorder_report(
-                self.get_fully_qualified_name(), self._last_steps)))
+                self.get_fully_qualified_name(), self._last_steps, self._last_stamps)))
 
-    def _writer_callback(self, connection: Any, *,
-                         steps_of: str | None) -> Callable[[bytes], None]:
+    def _writer_callback(self, connection: Any, *, topic: str,
+                         kind: str | None) -> Callable[[bytes], None]:
         write = self._writer.write
         now = self.get_clock().now
-        last_steps = self._last_steps
+        last_steps, last_stamps = self._last_steps, self._last_stamps
+        steps, stamped = kind == graph.STEP_TOPIC, kind in graph.TYPED_TOPICS
 
         def on_message(data: bytes) -> None:
             stamp_ns = now().nanoseconds
@@ -180,8 +182,11 @@ class BagRecorder(Node):
                                   'use_sim_time is set and no /clock has arrived (start the '
                                   'simulator with publish_clock:=true)')
             write(connection, stamp_ns, data)
-            if steps_of is not None:
-                last_steps[steps_of] = run_and_step_of(data)
+            if steps:
+                last_steps[topic] = run_and_step_of(data)
+                self._report_progress()
+            elif stamped:
+                last_stamps[topic] = header_stamp_ns(data)
                 self._report_progress()
 
         return on_message

@@ -53,6 +53,7 @@ from railvib_ros.pacing import RealTimeSchedule
 from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
 from railvib_ros.health import simulator_health
 from railvib_ros.transient import TransientWatch
+from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS
 from railvib_ros.step_record import (
     BATCH_LABEL, encode_record, FIELD_COUNT, LAYOUT_JSON, LAYOUT_LABEL)
 from railvib_ros.stream import StreamMonitor, Verdict
@@ -234,15 +235,18 @@ class VehicleSimulatorNode(Node):
     def _make_publishers(self, values: dict) -> None:
         self._step_publisher = stream_publisher(self, Float64MultiArray,
                                                 graph.relative(graph.STEP_TOPIC))
-        self._step_message = Float64MultiArray()
-        self._step_message.layout.dim = [
+        step_message = Float64MultiArray()
+        step_message.layout.dim = [
             MultiArrayDimension(label=LAYOUT_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)]
         # the field names, once: the records carry only the layout's id
         self._layout_publisher = self.create_publisher(
             String, graph.relative(graph.STEP_LAYOUT_TOPIC), LATCHED_QOS)
         self._layout_publisher.publish(String(data=LAYOUT_JSON))
-        self._step_message.data = array.array('d', bytes(8 * FIELD_COUNT))
-        self._record = np.frombuffer(self._step_message.data, dtype=float)
+        step_message.data = array.array('d', bytes(8 * FIELD_COUNT))
+        # every output is published as CDR bytes serialized once (nodes/serialized.py): the
+        # record is written straight into its message's bytes
+        self._step_message = SerializedMessage(step_message, [])
+        self._record = self._step_message.trailing_float64('data')
         self._step_ns = int(round(self._step_s * 1e9))
         # stamp = step index x step + offset; ros_clock sets the offset when the schedule
         # (re)starts (_anchor_stamps), simulation leaves it 0
@@ -266,6 +270,8 @@ class VehicleSimulatorNode(Node):
                                                        CLOCK_QOS)
                                  if values['publish_clock'] else None)
         self._wheel_publishers = []
+        self._typed_topics: list[str] = []      # resolved, for the recorders' progress
+        self._first_stamp_ns: int | None = None
         # per wheel: hub acceleration subscribed, contact force subscribed (re-checked every
         # TYPED_RECHECK_STEPS steps: 16 unsubscribed publishes cost more than the model step)
         self._typed_subscribed: list[tuple[bool, bool]] = []
@@ -274,19 +280,19 @@ class VehicleSimulatorNode(Node):
             for wheel in WHEEL_NAMES:
                 accel = AccelStamped()
                 accel.header.frame_id = wheel
-                accel.header.stamp = self._stamp
                 force = WrenchStamped()
                 force.header.frame_id = wheel
-                force.header.stamp = self._stamp
                 self._wheel_publishers.append((
                     stream_publisher(self, AccelStamped,
                                      graph.relative(graph.hub_acceleration_topic(wheel))),
-                    accel,
+                    SerializedMessage(accel, [*STAMP_FIELDS, 'accel.linear.z']),
                     stream_publisher(self, WrenchStamped,
                                      graph.relative(graph.contact_force_topic(wheel))),
-                    force))
+                    SerializedMessage(force, [*STAMP_FIELDS, 'wrench.force.z'])))
                 self._output_publishers += [self._wheel_publishers[-1][0],
                                             self._wheel_publishers[-1][2]]
+                self._typed_topics += [self._wheel_publishers[-1][0].topic_name,
+                                       self._wheel_publishers[-1][2].topic_name]
 
     def _make_flow_control(self) -> None:
         # railvib_ros.flow: report the stream samples taken (the generator paces to them);
@@ -311,12 +317,24 @@ class VehicleSimulatorNode(Node):
 
     def _wait_for_recorders(self) -> None:
         """Lock-step: hold the next step while a recorder that reports receiving our records
-        is more than OUTPUT_WINDOW_STEPS behind (so its queue never overflows)."""
+        or per-wheel messages is more than OUTPUT_WINDOW_STEPS behind on any of them (so no
+        queue overflows)."""
         topic = self._step_publisher.topic_name
         assert self._progress is not None  # lock-step listens to the recorders
+        book = self._progress.book
         while not self._stop.is_set():
-            received = self._progress.book.received(topic, self._run_id, time.monotonic())
-            if received is None or self._counters.steps - received <= OUTPUT_WINDOW_STEPS:
+            now = time.monotonic()
+            received = book.received(topic, self._run_id, now)
+            behind = 0 if received is None else self._counters.steps - received
+            if self._first_stamp_ns is not None:
+                # a per-wheel message's stamp tells its step (stamps are 1 ms apart in
+                # lock-step); stamps before this run's first are another run's
+                latest_ns = self._stamp_offset_ns + self._counters.steps * self._step_ns
+                for typed in self._typed_topics:
+                    stamp_ns = book.stamp(typed, self._first_stamp_ns, now)
+                    if stamp_ns is not None:
+                        behind = max(behind, (latest_ns - stamp_ns) // self._step_ns)
+            if behind <= OUTPUT_WINDOW_STEPS:
                 return
             self._progress.wait(0.01)
 
@@ -468,7 +486,7 @@ class VehicleSimulatorNode(Node):
                       starved=step.starved, out=self._record, segment=step.segment,
                       bridged=step.bridged, run_id=self._run_id)
         # the record array is the message's data buffer (filled in place above)
-        self._step_publisher.publish(self._step_message)
+        self._step_publisher.publish(self._step_message.serialized())
         if self._batch_steps:
             self._batch[self._batch_count] = self._record
             self._batch_count += 1
@@ -493,8 +511,10 @@ class VehicleSimulatorNode(Node):
             if behind_ns > self._restamp_after_ns:
                 self._stamp_offset_ns += behind_ns
         # every stamped message holds this one Time object: set it once per step
-        self._stamp.sec, self._stamp.nanosec = divmod(
-            self._stamp_offset_ns + step.step_index * self._step_ns, 1_000_000_000)
+        stamp_ns = self._stamp_offset_ns + step.step_index * self._step_ns
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = stamp_ns
+        self._stamp.sec, self._stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         if self._wheel_publishers:
             self._publish_typed(step)
         if self._clock_publisher is not None:
@@ -524,15 +544,16 @@ class VehicleSimulatorNode(Node):
             return
         accel = step.result.hub_acceleration_m_per_s2.tolist()
         force = step.result.contact_force_n.tolist()
+        sec, nanosec = self._stamp.sec, self._stamp.nanosec
         for index, ((accel_pub, accel_msg, force_pub, force_msg), (to_accel, to_force)) in \
                 enumerate(zip(self._wheel_publishers, self._typed_subscribed)):
             if to_accel:
-                accel_msg.accel.linear.z = accel[index]
-                accel_pub.publish(accel_msg)
+                accel_msg.set(sec, nanosec, accel[index])
+                accel_pub.publish(accel_msg.serialized())
                 self._counters.typed_messages += 1
             if to_force:
-                force_msg.wrench.force.z = force[index]
-                force_pub.publish(force_msg)
+                force_msg.set(sec, nanosec, force[index])
+                force_pub.publish(force_msg.serialized())
                 self._counters.typed_messages += 1
 
     def status(self) -> dict:

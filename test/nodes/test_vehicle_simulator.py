@@ -11,9 +11,11 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import get_parameter_value
 from rclpy.qos import ReliabilityPolicy
 from rosbags.highlevel import AnyReader
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from geometry_msgs.msg import AccelStamped
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from railvib_ros import graph
+from railvib_ros.flow import OUTPUT_WINDOW_STEPS, recorder_report
 from railvib_ros.analysis.bag import read_step_records, read_step_rows
 from railvib_ros.graph_runner import CLIENT_NODE, wait_for_node, wait_for_subscribers
 from railvib_ros.model.presets import load_vehicle_config
@@ -80,6 +82,70 @@ def test_lockstep_as_fast_as_it_goes_never_drops_and_equals_the_offline_core(
     np.testing.assert_allclose(records.hub_acceleration_m_per_s2,
                                offline(sample_count=samples, seed=5).hub_acceleration_m_per_s2,
                                rtol=0, atol=1e-9)
+
+
+def test_lockstep_with_every_output_recorded_loses_no_per_wheel_message(
+        graph_runner, probe, tmp_path, recorded_counts):
+    # the recorder is the slowest node here: the simulator waits for its progress on the 16
+    # per-wheel topics too (their stamps), so that none of their messages is lost; the
+    # messages are the step records' values (published as bytes serialized once)
+    bag = tmp_path / 'bag'
+    samples = 4000
+    graph_runner.start_run(graph.full_run(bag_path=str(bag)), overrides={
+        graph.RECORDER_NODE: {'record_typed_topics': True},
+        SIM: {'pacing': 'lockstep', 'stamp_source': 'simulation'},
+        TRACK: {'duration_s': samples / 1000, 'rate_scale': 0.0}})
+    steps = samples - LOOKAHEAD
+    probe.wait_until(lambda: min(recorded_counts(bag).get(topic, 0) for topic in
+                                 (graph.STEP_TOPIC, *graph.TYPED_TOPICS)) >= steps,
+                     timeout_s=180.0)
+    assert graph_runner.stop() == {graph.RECORDER_NODE: 0, SIM: 0, TRACK: 0}
+    _no_tracebacks(graph_runner)
+    records = read_step_records(bag)
+    np.testing.assert_array_equal(records.step_index, np.arange(1, steps + 1))
+    values: dict[str, list[float]] = {topic: [] for topic in graph.TYPED_TOPICS}
+    with AnyReader([bag]) as reader:
+        for connection, _, raw in reader.messages(
+                connections=[c for c in reader.connections if c.topic in values]):
+            message = reader.deserialize(raw, connection.msgtype)
+            stamp_ns = message.header.stamp.sec * 10 ** 9 + message.header.stamp.nanosec
+            # stamp_source simulation: step k is stamped k ms
+            assert stamp_ns == (len(values[connection.topic]) + 1) * 1_000_000
+            values[connection.topic].append(
+                message.accel.linear.z if connection.msgtype == graph.ACCEL_STAMPED
+                else message.wrench.force.z)
+    for wheel_index, wheel in enumerate(graph.WHEELS):
+        np.testing.assert_array_equal(values[graph.hub_acceleration_topic(wheel)],
+                                      records.hub_acceleration_m_per_s2[:, wheel_index])
+        np.testing.assert_array_equal(values[graph.contact_force_topic(wheel)],
+                                      records.contact_force_n[:, wheel_index])
+
+
+def test_lockstep_waits_for_a_recorder_behind_on_a_per_wheel_topic(graph_runner, probe):
+    # a consumer that reports (railvib_ros.flow) having received step 1 of a per-wheel topic
+    # and no further holds the run OUTPUT_WINDOW_STEPS after it; when it moves on, so does
+    # the run
+    topic = graph.hub_acceleration_topic(graph.WHEELS[0])
+    probe.node.create_subscription(AccelStamped, topic, lambda message: None, STREAM_QOS)
+    reports = probe.node.create_publisher(String, graph.PROGRESS_TOPIC, 10)
+    received_ns = [1_000_000]   # stamp_source simulation: step k is stamped k ms
+
+    def report() -> None:
+        reports.publish(String(data=recorder_report('/slow_recorder', {},
+                                                    {topic: received_ns[0]})))
+
+    probe.node.create_timer(0.1, report)
+    graph_runner.start(SIM, parameters={'pacing': 'lockstep', 'stamp_source': 'simulation'})
+    probe.wait_connected()
+    graph_runner.start(TRACK, parameters={'duration_s': 5.0, 'rate_scale': 0.0})
+    probe.wait_until(lambda: len(probe.steps) >= OUTPUT_WINDOW_STEPS, timeout_s=60.0)
+    probe.wait(2.0)
+    held = probe.statuses[-1]['steps']
+    assert OUTPUT_WINDOW_STEPS <= held <= 1 + OUTPUT_WINDOW_STEPS + 20, held  # 20-step batches
+    received_ns[0] = 5_000_000_000
+    probe.wait_until(lambda: len(probe.steps) >= 5000 - LOOKAHEAD, timeout_s=60.0)
+    assert graph_runner.stop() == {SIM: 0, TRACK: 0}
+    _no_tracebacks(graph_runner)
 
 
 def test_the_batched_topic_carries_the_same_records(graph_runner, probe, tmp_path,
@@ -408,12 +474,14 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     catch_up_s = node_defaults(SIM)['max_catch_up_s']
     if status['lateness_max_s'] < catch_up_s:
         assert status['skipped_steps'] == 0, status
-    # the stamps are 1 ms apart but where skipped deadlines re-set them to the clock: each
-    # such jump is longer than max_catch_up_s, and together they are the skipped steps
+    # the stamps are 1 ms apart but where the schedule restarted (skipped deadlines, or a
+    # wait for input) more than max_catch_up_s behind the clock: they jump back to it, and
+    # never run ahead of it
     stamp_steps_ns = np.diff(stamps[graph.TYPED_TOPICS[0]])
     jumps_ns = stamp_steps_ns[stamp_steps_ns != 1_000_000]
     assert np.all(jumps_ns > catch_up_s * 1e9), (jumps_ns, status)
-    assert np.sum(jumps_ns - 1_000_000) <= (status['skipped_steps'] + 10) * 1_000_000, status
+    assert jumps_ns.size == 0 or status['skipped_steps'] or status['starvations'], status
+    assert stamps[graph.TYPED_TOPICS[0]][-1] < time.time_ns()
     # no lasting starvation (a stall longer than the generator's lead may empty the queue
     # for a few ms; the stamps above stay gapless either way)
     assert status['starved_s'] < 0.1, status
