@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import array
+import operator
 import tempfile
 import time
 from pathlib import Path
@@ -30,6 +31,24 @@ from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS
 from railvib_ros.step_record import FIELD_COUNT, LAYOUT_LABEL
 
 
+def _stamped(publisher, message, value_path: str) -> tuple:
+    """(publisher, typed publish(k), serialized publish(k)) of a stamped per-wheel message."""
+    template = SerializedMessage(message, [*STAMP_FIELDS, value_path])
+    parent, name = value_path.rsplit('.', 1)
+    holder = operator.attrgetter(parent)(message)
+
+    def typed(k: int) -> None:
+        message.header.stamp.sec, message.header.stamp.nanosec = divmod(k * 10 ** 6, 10 ** 9)
+        setattr(holder, name, 0.1 * k)
+        publisher.publish(message)
+
+    def serialized(k: int) -> None:
+        template.set(*divmod(k * 10 ** 6, 10 ** 9), 0.1 * k)
+        publisher.publish(template.serialized())
+
+    return publisher, typed, serialized
+
+
 def _cases(node) -> dict:
     """Per message kind: (publisher, typed publish(k), serialized publish(k))."""
     step = Float64MultiArray()
@@ -39,17 +58,7 @@ def _cases(node) -> dict:
     record = step.data
     template = SerializedMessage(step, [])
     record_view = template.trailing_float64('data')
-    accel = AccelStamped()
-    accel.header.frame_id = graph.WHEELS[0]
-    accel_template = SerializedMessage(accel, [*STAMP_FIELDS, 'accel.linear.z'])
-    force = WrenchStamped()
-    force.header.frame_id = graph.WHEELS[0]
-    force_template = SerializedMessage(force, [*STAMP_FIELDS, 'wrench.force.z'])
     step_pub = node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS)
-    accel_pub = node.create_publisher(
-        AccelStamped, graph.hub_acceleration_topic(graph.WHEELS[0]), STREAM_QOS)
-    force_pub = node.create_publisher(
-        WrenchStamped, graph.contact_force_topic(graph.WHEELS[0]), STREAM_QOS)
 
     def typed_step(k: int) -> None:
         record[1] = float(k)
@@ -59,27 +68,15 @@ def _cases(node) -> dict:
         record_view[1] = float(k)
         step_pub.publish(template.serialized())
 
-    def typed_accel(k: int) -> None:
-        accel.header.stamp.sec, accel.header.stamp.nanosec = divmod(k * 1_000_000, 10 ** 9)
-        accel.accel.linear.z = 0.1 * k
-        accel_pub.publish(accel)
-
-    def serialized_accel(k: int) -> None:
-        accel_template.set(*divmod(k * 1_000_000, 10 ** 9), 0.1 * k)
-        accel_pub.publish(accel_template.serialized())
-
-    def typed_force(k: int) -> None:
-        force.header.stamp.sec, force.header.stamp.nanosec = divmod(k * 1_000_000, 10 ** 9)
-        force.wrench.force.z = 0.1 * k
-        force_pub.publish(force)
-
-    def serialized_force(k: int) -> None:
-        force_template.set(*divmod(k * 1_000_000, 10 ** 9), 0.1 * k)
-        force_pub.publish(force_template.serialized())
-
+    accel, force = AccelStamped(), WrenchStamped()
+    accel.header.frame_id = force.header.frame_id = graph.WHEELS[0]
     return {'step record': (step_pub, typed_step, serialized_step),
-            'AccelStamped': (accel_pub, typed_accel, serialized_accel),
-            'WrenchStamped': (force_pub, typed_force, serialized_force)}
+            'AccelStamped': _stamped(node.create_publisher(
+                AccelStamped, graph.hub_acceleration_topic(graph.WHEELS[0]), STREAM_QOS),
+                accel, 'accel.linear.z'),
+            'WrenchStamped': _stamped(node.create_publisher(
+                WrenchStamped, graph.contact_force_topic(graph.WHEELS[0]), STREAM_QOS),
+                force, 'wrench.force.z')}
 
 
 def main() -> None:

@@ -1,11 +1,12 @@
 """Messages serialized once and published as CDR bytes with a few fields written in place.
 
 rclpy converts a message from Python to C on every ``publish``: for an ``AccelStamped`` that
-is about half of the publish (~20 of ~45 µs here, ``benchmarks/bench_publish.py``), paid 16
-times per step by the per-wheel topics. A :class:`SerializedMessage` serializes its message
-once and finds where the changing fields lie in the bytes; a step then writes the stamp and
-the value into a buffer and publishes the bytes (``Publisher.publish`` takes serialized
-messages as ``bytes``). The subscribers receive the same message.
+is up to half of the publish (a typed publish costs 1.0-2.3× the bytes' here,
+``benchmarks/bench_publish.py``), paid 16 times per step by the per-wheel topics. A
+:class:`SerializedMessage` serializes its message once and finds where the changing fields
+lie in the bytes; a step then writes the stamp and the value into a buffer and publishes the
+bytes (``Publisher.publish`` takes serialized messages as ``bytes``). The subscribers
+receive the same message.
 
 The offsets are found, not assumed: each field is set to a sentinel, serialized, and the
 sentinel must occur exactly once; the template is then checked by deserializing it with other
