@@ -77,15 +77,24 @@ def sperling_wz(accel_m_per_s2: np.ndarray, *, step_s: float,
         ParameterRangeError: record shorter than 2 samples, non-finite, or step <= 0.
     """
     a = _columns(accel_m_per_s2, step_s)
-    count = a.shape[0]
-    spectrum = scipy.fft.rfft(a - a.mean(axis=0), axis=0)
-    amplitude_cm = 100.0 * 2.0 * np.abs(spectrum) / count      # one-sided peak amplitude
+    return _sperling_of(_spectrum(a), a.shape[0], step_s, band_hz)
+
+
+def _spectrum(a: np.ndarray) -> np.ndarray:
+    """The rfft (columns, N//2 + 1) of an (N, columns) record, a row per column (along
+    contiguous rows: ~2× faster than along the columns)."""
+    return scipy.fft.rfft(np.ascontiguousarray(a.T), axis=1)
+
+
+def _sperling_of(spectrum: np.ndarray, count: int, step_s: float,
+                 band_hz: tuple[float, float]) -> np.ndarray:
     frequency = scipy.fft.rfftfreq(count, step_s)
-    inside = (frequency >= band_hz[0]) & (frequency <= band_hz[1])
+    # the mean is the 0 Hz bin, which no band holds: the record's mean is removed
+    inside = (frequency >= band_hz[0]) & (frequency <= band_hz[1]) & (frequency > 0)
     f = frequency[inside]
-    terms = 0.896 ** 10 * amplitude_cm[inside] ** 3 * (sperling_vertical_correction(f) / f)[
-        :, None]
-    return np.sum(terms, axis=0) ** 0.1
+    amplitude_cm = 100.0 * 2.0 * np.abs(spectrum[:, inside]) / count  # one-sided peak amplitude
+    terms = 0.896 ** 10 * amplitude_cm ** 3 * sperling_vertical_correction(f) / f
+    return np.sum(terms, axis=1) ** 0.1
 
 
 def iso2631_wk_response(frequency_hz: np.ndarray | float) -> np.ndarray:
@@ -124,17 +133,32 @@ def iso2631_weighted(accel_m_per_s2: np.ndarray, *, step_s: float) -> np.ndarray
 def iso2631_awk(accel_m_per_s2: np.ndarray, *, step_s: float) -> np.ndarray:
     """ISO 2631-1 Wk-weighted RMS acceleration a_w (m/s²) per column.
 
+    The RMS of :func:`iso2631_weighted`, from its spectrum by Parseval's theorem (no inverse
+    transform): mean(w²) = (W_0² + 2·Σ|W_k|² + W_{N/2}²)/N², the last term only for even N and
+    with the real part that the inverse real transform keeps.
+
     Raises:
         ParameterRangeError: as :func:`sperling_wz`.
     """
-    weighted = iso2631_weighted(accel_m_per_s2, step_s=step_s)
-    return np.sqrt(np.mean(weighted ** 2, axis=0))
+    a = _columns(accel_m_per_s2, step_s)
+    return _awk_of(_spectrum(a), a.shape[0], step_s)
+
+
+def _awk_of(spectrum: np.ndarray, count: int, step_s: float) -> np.ndarray:
+    weighted = spectrum * iso2631_wk_response(scipy.fft.rfftfreq(count, step_s))
+    power = 2.0 * np.sum(np.abs(weighted[:, 1:]) ** 2, axis=1) + weighted[:, 0].real ** 2
+    if count % 2 == 0:   # the Nyquist bin is there once, real
+        power += weighted[:, -1].real ** 2 - 2.0 * np.abs(weighted[:, -1]) ** 2
+    return np.sqrt(power) / count
 
 
 def comfort_metrics(floor_accel_m_per_s2: np.ndarray, *, step_s: float) -> dict[str, np.ndarray]:
-    """``sperling_wz`` and ``iso2631_awk_m_per_s2`` per floor point (column)."""
-    return {'sperling_wz': sperling_wz(floor_accel_m_per_s2, step_s=step_s),
-            'iso2631_awk_m_per_s2': iso2631_awk(floor_accel_m_per_s2, step_s=step_s)}
+    """``sperling_wz`` and ``iso2631_awk_m_per_s2`` per floor point (column), from one
+    spectrum."""
+    a = _columns(floor_accel_m_per_s2, step_s)
+    spectrum = _spectrum(a)
+    return {'sperling_wz': _sperling_of(spectrum, a.shape[0], step_s, SPERLING_BAND_HZ),
+            'iso2631_awk_m_per_s2': _awk_of(spectrum, a.shape[0], step_s)}
 
 
 COMFORT_METRICS = ('sperling_wz', 'iso2631_awk_m_per_s2')

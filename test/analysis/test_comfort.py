@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from railvib_ros.analysis.comfort import (
-    iso2631_awk, iso2631_wk_response, sperling_single, sperling_vertical_correction,
-    sperling_wz)
+    comfort_metrics, iso2631_awk, iso2631_wk_response, sperling_single,
+    sperling_vertical_correction, sperling_wz)
 
 STEP_S = 1e-3
 
@@ -25,6 +25,25 @@ def test_wk_weighted_rms_of_a_tone() -> None:
     t = np.arange(10000) * STEP_S           # 10 s: a whole number of periods of 4 Hz
     a = 0.2 * np.sin(2 * np.pi * 4.0 * t)
     assert iso2631_awk(a, step_s=STEP_S)[0] == pytest.approx(0.967 * 0.2 / np.sqrt(2), rel=0.01)
+
+
+@pytest.mark.parametrize('count', [10000, 9999])
+def test_wk_weighted_rms_of_tones_on_the_bins_is_exact(count: int) -> None:
+    # tones that fit the record whole pass the circular weighting as they would pass the
+    # filter in steady state: RMS² = Σ (A·|H(f)|)²/2; the Nyquist tone (−1)ⁿ·A, sampled in
+    # phase, comes out as A·Re H(fs/2)·(−1)ⁿ (ISO 2631-1:1997 Annex A weighting)
+    n = np.arange(count)
+    tones = [(0.2, 40), (0.05, 1234)]
+    a = sum(amplitude * np.sin(2 * np.pi * k * n / count) for amplitude, k in tones)
+    power = sum((amplitude * abs(iso2631_wk_response(k / (count * STEP_S)))) ** 2 / 2
+                for amplitude, k in tones)
+    if count % 2 == 0:
+        a = a + 0.1 * (-1.0) ** n
+        power += (0.1 * iso2631_wk_response(0.5 / STEP_S).real) ** 2
+    assert iso2631_awk(a, step_s=STEP_S)[0] == pytest.approx(np.sqrt(power), rel=1e-9)
+    metrics = comfort_metrics(np.column_stack([a, 2 * a]), step_s=STEP_S)
+    np.testing.assert_allclose(metrics['iso2631_awk_m_per_s2'],
+                               np.sqrt(power) * np.array([1.0, 2.0]), rtol=1e-9)
 
 
 def test_sperling_correction_reference_points() -> None:
