@@ -175,11 +175,16 @@ def test_pacing_follows_rate_scale(graph_runner, probe, rate_scale, duration_s):
     # after the lead burst (plus 0.2 s of margin) samples arrive at rate x rate_scale per
     # second of wall time; a least-squares slope is robust to the stalls of a loaded machine
     steady = first_index >= (LEAD_S + 0.2 * rate_scale) * DEFAULT_RATE_HZ
+    rate = rate_scale * DEFAULT_RATE_HZ
     slope = np.polyfit(received[steady] - received[steady][0], first_index[steady], 1)[0]
-    assert slope == pytest.approx(rate_scale * DEFAULT_RATE_HZ, rel=0.1)
+    assert slope == pytest.approx(rate, rel=0.1)
+    # no drift: the chunks' lag behind that schedule is the same at the end as at the start,
+    # to 10 % of the time, on the medians of the first and last fifth (a stall of the host,
+    # 50-200 ms several times per 10 s here, delays a few chunks, which then catch up)
+    lag = received[steady] - first_index[steady] / rate
+    fifth = max(1, lag.size // 5)
     span = received[steady][-1] - received[steady][0]
-    assert (first_index[steady][-1] - first_index[steady][0]) / span == pytest.approx(
-        rate_scale * DEFAULT_RATE_HZ, rel=0.1)
+    assert abs(np.median(lag[-fifth:]) - np.median(lag[:fifth])) <= 0.1 * span
     if rate_scale == 1.0:
         # the lead: the stream runs lead_s of track ahead of the wall clock (from the first
         # chunk's arrival); any chunk delivered without delay shows all of it, none more (a
