@@ -577,8 +577,10 @@ def test_publishers_take_the_standard_qos_overrides(graph_runner, probe):
         infos = node.get_publishers_info_by_topic(topic)
         return infos[0].qos_profile if infos else None
 
-    probe.wait_until(lambda: offered(graph.STEP_TOPIC) and offered(graph.IRREGULARITY_TOPIC),
-                     timeout_s=30.0)
+    # every publisher the test looks at discovered (on a slow host the 16 per-wheel ones come
+    # later than the step topic's)
+    probe.wait_until(lambda: offered(graph.STEP_TOPIC) and offered(graph.IRREGULARITY_TOPIC)
+                     and offered(graph.contact_force_topic('axle1_left')), timeout_s=30.0)
     assert offered(graph.STEP_TOPIC).reliability == ReliabilityPolicy.BEST_EFFORT
     assert offered(graph.IRREGULARITY_TOPIC).reliability == ReliabilityPolicy.BEST_EFFORT
     assert offered(graph.contact_force_topic('axle1_left')).reliability == (
