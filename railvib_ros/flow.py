@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import threading
 from dataclasses import dataclass, field
-from typing import Iterable
 
 __all__ = ['FRESH_S', 'OUTPUT_WINDOW_STEPS', 'ProgressBook', 'recorder_report', 'REPEAT_S',
            'REPORT_PERIOD_S', 'simulator_report']
@@ -106,12 +105,12 @@ class ProgressBook:
                    if now_s - at <= FRESH_S and topic in steps and steps[topic][0] == run_id]
         return min(indices) if indices else None
 
-    def stamp(self, topics: Iterable[str], since_ns: int, now_s: float) -> int | None:
-        """The least last stamp on any of ``topics`` among the fresh recorders' stamps of at
+    def stamp(self, topic: str, since_ns: int, now_s: float) -> int | None:
+        """The least last stamp on ``topic`` among the fresh recorders that report one of at
         least ``since_ns`` (a stamp of this run: an earlier one is another run's); None if
-        there is none."""
+        none does."""
         with self._lock:
             reports = tuple(self._stamps.values())
-        stamps = [stamp for last, at in reports if now_s - at <= FRESH_S
-                  for stamp in (last.get(topic, -1) for topic in topics) if stamp >= since_ns]
+        stamps = [stamps[topic] for stamps, at in reports
+                  if now_s - at <= FRESH_S and stamps.get(topic, -1) >= since_ns]
         return min(stamps) if stamps else None

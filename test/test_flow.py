@@ -36,16 +36,13 @@ def test_the_slowest_recorder_of_a_per_wheel_topic_by_the_stamps_of_this_run():
     assert book.add(recorder_report('/bag_recorder', {}, {topic: 5_000_000}), 0.0)
     assert book.add(recorder_report('/other', {}, {topic: 3_000_000}), 0.0)
     assert book.add(recorder_report('/old', {}, {topic: 900_000}), 0.0)
-    other = '/railvib/vehicle/contact_force/axle2_left'
-    assert book.add(recorder_report('/third', {}, {other: 2_000_000}), 0.0)
     # the run's first stamp was 1 ms: /old's last message is another run's, it does not count
-    assert book.stamp([topic], 1_000_000, 0.5) == 3_000_000
-    assert book.stamp([topic, other], 1_000_000, 0.5) == 2_000_000  # the least of them
-    assert book.stamp(['/railvib/vehicle/contact_force/axle3_left'], 1_000_000, 0.5) is None
-    assert book.stamp([topic], 1_000_000, FRESH_S + 0.1) is None
+    assert book.stamp(topic, 1_000_000, 0.5) == 3_000_000
+    assert book.stamp('/railvib/vehicle/contact_force/axle2_left', 1_000_000, 0.5) is None
+    assert book.stamp(topic, 1_000_000, FRESH_S + 0.1) is None
     # a recorder of 0.2, which reports no stamps, holds no per-wheel topic back
     assert book.add('{"node": "/r", "steps": {"/railvib/vehicle/step": [1, 5]}}', 0.0)
-    assert book.stamp([topic], 1_000_000, 0.5) == 3_000_000
+    assert book.stamp(topic, 1_000_000, 0.5) == 3_000_000
 
 
 def test_malformed_reports_are_refused():

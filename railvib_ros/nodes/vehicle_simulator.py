@@ -26,6 +26,7 @@ import threading
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -253,7 +254,8 @@ class VehicleSimulatorNode(Node):
         self._anchor_stamps = values['stamp_source'] == 'ros_clock'
         self._stamp_on_ros_clock = self._anchor_stamps
         self._restamp_after_ns = int(values['max_catch_up_s'] * 1e9)
-        self._clock_message = SerializedMessage(ClockMessage(), ['clock.sec', 'clock.nanosec'])
+        self._stamp = Time()
+        self._clock_message = ClockMessage(clock=self._stamp)
         self._batch_steps = values['batch_steps']
         self._batch_count = 0
         if self._batch_steps:
@@ -324,13 +326,14 @@ class VehicleSimulatorNode(Node):
             now = time.monotonic()
             received = book.received(topic, self._run_id, now)
             behind = 0 if received is None else self._counters.steps - received
-            # a per-wheel message's stamp tells its step (stamps are 1 ms apart in lock-step);
-            # stamps before this run's first are another run's
-            stamp_ns = (None if self._first_stamp_ns is None else
-                        book.stamp(self._typed_topics, self._first_stamp_ns, now))
-            if stamp_ns is not None:
+            if self._first_stamp_ns is not None:
+                # a per-wheel message's stamp tells its step (stamps are 1 ms apart in
+                # lock-step); stamps before this run's first are another run's
                 latest_ns = self._stamp_offset_ns + self._counters.steps * self._step_ns
-                behind = max(behind, (latest_ns - stamp_ns) // self._step_ns)
+                for typed in self._typed_topics:
+                    stamp_ns = book.stamp(typed, self._first_stamp_ns, now)
+                    if stamp_ns is not None:
+                        behind = max(behind, (latest_ns - stamp_ns) // self._step_ns)
             if behind <= OUTPUT_WINDOW_STEPS:
                 return
             self._progress.wait(0.01)
@@ -507,15 +510,15 @@ class VehicleSimulatorNode(Node):
                          - self._stamp_offset_ns)
             if behind_ns > self._restamp_after_ns:
                 self._stamp_offset_ns += behind_ns
+        # every stamped message holds this one Time object: set it once per step
         stamp_ns = self._stamp_offset_ns + step.step_index * self._step_ns
         if self._first_stamp_ns is None:
             self._first_stamp_ns = stamp_ns
-        stamp = divmod(stamp_ns, 1_000_000_000)     # (sec, nanosec) of every stamped output
+        self._stamp.sec, self._stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         if self._wheel_publishers:
-            self._publish_typed(step, stamp)
+            self._publish_typed(step)
         if self._clock_publisher is not None:
-            self._clock_message.set(*stamp)
-            self._clock_publisher.publish(self._clock_message.serialized())
+            self._clock_publisher.publish(self._clock_message)
 
     def _publish_batch(self) -> None:
         """Send the records batched so far (a full batch, or what there is before a wait)."""
@@ -532,7 +535,7 @@ class VehicleSimulatorNode(Node):
         if self._batch_count and len(self._queue) < self._samples_per_step:
             self._publish_batch()
 
-    def _publish_typed(self, step: FollowedStep, stamp: tuple[int, int]) -> None:
+    def _publish_typed(self, step: FollowedStep) -> None:
         if step.step_index % TYPED_RECHECK_STEPS == 1 or not self._typed_subscribed:
             self._typed_subscribed = [
                 (accel_pub.get_subscription_count() > 0, force_pub.get_subscription_count() > 0)
@@ -541,7 +544,7 @@ class VehicleSimulatorNode(Node):
             return
         accel = step.result.hub_acceleration_m_per_s2.tolist()
         force = step.result.contact_force_n.tolist()
-        sec, nanosec = stamp
+        sec, nanosec = self._stamp.sec, self._stamp.nanosec
         for index, ((accel_pub, accel_msg, force_pub, force_msg), (to_accel, to_force)) in \
                 enumerate(zip(self._wheel_publishers, self._typed_subscribed)):
             if to_accel:
