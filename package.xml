@@ -37,6 +37,7 @@
   <test_depend>python3-flake8</test_depend>
   <test_depend>python3-pandas</test_depend>
   <test_depend>python3-mypy</test_depend>
+  <test_depend>launch_testing</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

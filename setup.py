@@ -24,16 +24,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'model_info = railvib_ros.cli.model_info:main',
-            'simulate = railvib_ros.cli.simulate:main',
-            'track_profile = railvib_ros.cli.track_profile:main',
-            'sweep = railvib_ros.cli.sweep:main',
-            'analyze = railvib_ros.cli.analyze:main',
-            'bag_repair = railvib_ros.cli.bag_repair:main',
-            'demo = railvib_ros.cli.demo:main',
-            'defect_check = railvib_ros.cli.defect_check:main',
-            'p2_check = railvib_ros.cli.p2_check:main',
-            'design_study = railvib_ros.cli.design_study:main',
+            'railvib = railvib_ros.cli.main:main',
             'track_irregularity = railvib_ros.nodes.track_irregularity:main',
             'vehicle_simulator = railvib_ros.nodes.vehicle_simulator:main',
             'bag_recorder = railvib_ros.nodes.recorder:main',

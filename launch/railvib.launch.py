@@ -4,6 +4,10 @@ Usage: ``ros2 launch railvib_ros railvib.launch.py [namespace:=car2] [vehicles:=
 [use_sim_time:=true] [record:=false] [bag_path:=/tmp/run1] [params_file:=my_nodes.yaml]
 [car_spacing_m:=25.0]``. Defaults: ``config/launch.yaml``.
 
+A graph with a node missing is no run: when any node exits, the launch shuts the others down
+(the recorder closes its bag); a node that failed (exit code not 0) makes ``ros2 launch``
+exit 1 with the node and its exit code in the log.
+
 The nodes, their namespaces and overrides come from :func:`railvib_ros.graph.full_run`, the
 description the demo, the benchmarks and the test harness (:mod:`railvib_ros.graph_runner`)
 start too.
@@ -11,7 +15,8 @@ start too.
 from __future__ import annotations
 
 from launch import LaunchContext, LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown
+from launch.events.process import ProcessExited
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -24,8 +29,17 @@ def _nodes(context: LaunchContext) -> list[Node]:
     params_file = arguments.pop('params_file') or str(graph.parameters_file())
     return [Node(package=graph.PACKAGE_NAME, executable=graph.NODES[node.name].executable,
                  name=node.name, namespace=node.namespace or None,
-                 parameters=[params_file, node.parameters], output='screen')
+                 parameters=[params_file, node.parameters], output='screen',
+                 on_exit=_end_of_run)
             for node in graph.full_run(**arguments)]
+
+
+def _end_of_run(event: ProcessExited, context: LaunchContext) -> list[Shutdown]:
+    name = f'{event.process_name} (pid {event.pid})'
+    if event.returncode:
+        # an error in an event handler is how launch ends a run with exit code 1
+        raise RuntimeError(f'{name} failed with exit code {event.returncode}')
+    return [Shutdown(reason=f'{name} exited')]
 
 
 def generate_launch_description() -> LaunchDescription:

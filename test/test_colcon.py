@@ -6,14 +6,12 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from railvib_ros import graph
 from railvib_ros.analysis.bag import read_step_records
@@ -21,40 +19,6 @@ from railvib_ros.graph_runner import allocate_domain_id, graph_environment, wait
 from railvib_ros.recording import recorded_counts
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN = Path(sys.executable).parent
-COLCON = shutil.which('colcon', path=str(BIN))
-pytestmark = pytest.mark.skipif(COLCON is None, reason='colcon is not installed')
-NOT_SOURCES = shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log', 'out',
-                                     '__pycache__', '*.egg-info', '.pytest_cache')
-
-
-def _run(argv: list[str], cwd: Path, env: dict[str, str]) -> str:
-    result = subprocess.run(argv, cwd=cwd, env=env, stdin=subprocess.DEVNULL,
-                            capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, f'{argv}: {result.stdout[-3000:]}{result.stderr[-3000:]}'
-    return result.stdout
-
-
-@pytest.fixture(scope='module')
-def workspace(tmp_path_factory) -> Path:
-    """A colcon workspace with this package in src/, built (copy install)."""
-    workspace = tmp_path_factory.mktemp('colcon_ws')
-    shutil.copytree(ROOT, workspace / 'src' / graph.PACKAGE_NAME, ignore=NOT_SOURCES)
-    _run([COLCON, 'build'], workspace, _build_env())
-    return workspace
-
-
-def _build_env() -> dict[str, str]:
-    env = dict(os.environ, PATH=f'{BIN}{os.pathsep}{os.environ["PATH"]}')
-    env.pop('AMENT_PREFIX_PATH', None)
-    return env
-
-
-@pytest.fixture(scope='module')
-def installed_env(workspace) -> dict[str, str]:
-    """The environment after ``. install/setup.sh`` (what a user's shell has)."""
-    output = _run(['sh', '-c', '. install/setup.sh && env -0'], workspace, _build_env())
-    return dict(item.split('=', 1) for item in output.split('\0') if '=' in item)
 
 
 def test_the_install_tree_has_executables_config_and_launch_file(workspace):
@@ -70,20 +34,45 @@ def test_the_install_tree_has_executables_config_and_launch_file(workspace):
             / graph.PACKAGE_NAME).is_file()
 
 
-def test_the_installed_package_and_its_config_are_imported(workspace, installed_env):
-    output = _run([sys.executable, '-c', 'import railvib_ros.config as c; '
-                   'print(c.__file__); print(c.config_dir())'], workspace, installed_env)
+def test_the_installed_package_and_its_config_are_imported(workspace, installed_env,
+                                                           run_command):
+    output = run_command([sys.executable, '-c', 'import railvib_ros.config as c; '
+                          'print(c.__file__); print(c.config_dir())'], workspace, installed_env)
     module, config = output.split()
     install = workspace / 'install'
     assert Path(module).is_relative_to(install) and Path(config).is_relative_to(install)
 
 
-def test_colcon_test_passes(workspace, installed_env):
-    # the offline part of the suite (the graph tests run in the venv; this file would recurse)
-    _run([COLCON, 'test', '--pytest-args', '-q', '-p', 'no:cacheprovider',
-          '--ignore=test/nodes', '--ignore=test/test_colcon.py'], workspace, _build_env())
-    summary = _run([COLCON, 'test-result', '--verbose'], workspace, _build_env())
+def test_colcon_test_passes_under_the_ros_install_pytest(workspace, installed_env, ros2_tools,
+                                                         run_command):
+    # as on a ROS 2 Kilted install: colcon test under pytest 7.4.4 with launch_testing's plugin,
+    # so the launch test in the ROS convention (test/test_railvib_launch.py) runs too; the
+    # offline part of the suite beside it (the graph tests run in the venv; this file and
+    # test_ros2_tools.py would recurse)
+    lease = allocate_domain_id()
+    try:
+        env = graph_environment(lease.domain_id, base=installed_env)
+        run_command([str(ros2_tools.launch_testing_colcon), 'test', '--pytest-args', '-q',
+                     '-p', 'no:cacheprovider', '--ignore=test/nodes',
+                     '--ignore=test/test_colcon.py', '--ignore=test/test_ros2_tools.py'],
+                    workspace, env)
+    finally:
+        lease.release()
+    summary = run_command([str(ros2_tools.launch_testing_colcon), 'test-result', '--verbose'],
+                          workspace, installed_env)
     assert ' 0 errors, 0 failures' in summary and 'Summary: 0 tests' not in summary, summary
+    report = (workspace / 'build' / graph.PACKAGE_NAME / 'pytest.xml').read_text()
+    # the launch test ran (one item under launch_testing's plugin), not skipped
+    assert 'test_railvib_launch' in report and 'skipped' not in report.split(
+        'test_railvib_launch')[1].split('</testcase>')[0], report[-3000:]
+
+
+def test_the_suite_collects_under_the_ros_install_pytest(ros2_tools, run_command):
+    # pytest 7.4.4 (Ubuntu 24.04's, a ROS 2 Kilted install's) with launch_testing's plugin
+    output = run_command([str(ros2_tools.launch_testing_python), '-m', 'pytest',
+                          '--collect-only', '-q', '-p', 'no:cacheprovider'], ROOT,
+                         dict(os.environ))
+    assert 'error' not in output.lower() and ' tests collected' in output, output[-3000:]
 
 
 def test_the_installed_executables_run_the_graph(workspace, installed_env, tmp_path):

@@ -23,7 +23,7 @@ OPTIONAL = {'threadpoolctl', 'mcap', 'mcap_ros2', 'dask', 'finufft'}
 """Imported only where present (no rosdep key): an ImportError is handled, or the test skips."""
 ROS_PACKAGES = {'rclpy', 'std_msgs', 'geometry_msgs', 'rosgraph_msgs', 'rcl_interfaces',
                 'builtin_interfaces', 'ament_index_python', 'launch', 'launch_ros',
-                'diagnostic_msgs'}
+                'launch_testing', 'diagnostic_msgs'}
 
 
 def _imported(paths) -> set[str]:

@@ -1,4 +1,4 @@
-"""``analyze``: the paper's metrics from a recorded bag, per wheel and per Ks3 segment.
+"""``railvib analyze``: the paper's metrics from a recorded bag, per wheel and per Ks3 segment.
 
 Example::
 
@@ -42,7 +42,7 @@ from railvib_ros.step_record import StepRecords
 
 __all__ = ['build_parser', 'CSV_COLUMNS', 'main', 'PROG', 'SEGMENT_KEYS', 'segment_rows']
 
-PROG = 'analyze'
+PROG = 'railvib analyze'
 SEGMENT_KEYS = ('segment', 'start_s', 'end_s', 'steps', 'ks3_n_per_m', 'cs3_n_s_per_m', 'wheel')
 CSV_COLUMNS = SEGMENT_KEYS + WHEEL_METRICS + COMFORT_COLUMNS
 

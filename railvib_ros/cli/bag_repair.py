@@ -1,4 +1,4 @@
-"""``bag_repair``: make a bag readable after its recorder was killed (kill -9, power loss).
+"""``railvib bag-repair``: make a bag readable after its recorder was killed (kill -9, power loss).
 
 Example::
 
@@ -20,7 +20,7 @@ from railvib_ros.recording import repair_bag, RepairReport
 
 __all__ = ['build_parser', 'describe', 'main', 'PROG']
 
-PROG = 'bag_repair'
+PROG = 'railvib bag-repair'
 
 
 def describe(report: RepairReport) -> str:

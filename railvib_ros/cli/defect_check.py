@@ -1,4 +1,5 @@
-"""``defect_check``: the paper's model verification, re-run — force through V-shaped defects.
+"""``railvib defect-check``: the paper's model verification, re-run — force through V-shaped
+defects.
 
 Runs the vehicle from rest over each track preset (default: the three ``paper_v_defect_*``
 presets of config/track.yaml, dipped joints of 2, 4 and 6 mrad on a smooth rail), prints per
@@ -25,7 +26,7 @@ from railvib_ros.track.presets import load_track_config
 
 __all__ = ['DEFAULT_PRESETS', 'main', 'write_figure', 'write_table']
 
-PROG = 'defect_check'
+PROG = 'railvib defect-check'
 DEFAULT_PRESETS = ('paper_v_defect_1', 'paper_v_defect_2', 'paper_v_defect_3')
 _WINDOW_S = (-0.01, 0.03)   # the figure's time around the joint (s)
 

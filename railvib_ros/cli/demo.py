@@ -1,4 +1,5 @@
-"""``demo``: the graph end to end — stream, simulate, record, change Ks3, summarise the bag.
+"""``railvib demo``: the graph end to end — stream, simulate, record, change Ks3, summarise
+the bag.
 
 Starts bag_recorder, vehicle_simulator (real time) and track_irregularity as separate
 processes in an isolated ROS domain (railvib_ros.graph_runner), streams ``duration_s`` of
@@ -26,7 +27,7 @@ from railvib_ros.model.reconstruction import kernel
 
 __all__ = ['DEMO_SCHEMA', 'GraphError', 'main', 'PROG']
 
-PROG = 'demo'
+PROG = 'railvib demo'
 DEMO_SCHEMA = {
     'duration_s': Field(float, positive),
     'changed_stiffness_n_per_m': Field(float, positive),

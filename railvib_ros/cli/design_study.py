@@ -1,5 +1,6 @@
-"""``design_study``: which elastic-layer Ks3 and Cs3 minimise vibration and wheel load, and how
-sure that is — a Ks3 × Cs3 × speed × excitation × track-support grid with N seeds per point.
+"""``railvib design-study``: which elastic-layer Ks3 and Cs3 minimise vibration and wheel
+load, and how sure that is — a Ks3 × Cs3 × speed × excitation × track-support grid with N seeds
+per point.
 
 Example (the committed report)::
 
@@ -32,7 +33,7 @@ from railvib_ros.track.presets import load_track_config
 
 __all__ = ['main', 'PROG']
 
-PROG = 'design_study'
+PROG = 'railvib design-study'
 CONNECT_TIMEOUT_S = 5.0   # longest wait for a --scheduler to answer
 
 

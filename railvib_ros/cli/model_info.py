@@ -1,4 +1,4 @@
-"""``model_info``: print a preset's contact load, static deflections and modal frequencies,
+"""``railvib model-info``: print a preset's contact load, static deflections and modal frequencies,
 on a rigid track or on a track support."""
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ from railvib_ros.model.presets import load_vehicle_config, static_deflection_war
 from railvib_ros.model.track_support import static_stiffness_n_per_m
 
 __all__ = ['main']
+
+PROG = 'railvib model-info'
 
 
 def _report(arguments: argparse.Namespace) -> int:
@@ -67,9 +69,9 @@ def _report(arguments: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``model_info``."""
-    parser = argparse.ArgumentParser(prog='model_info', description=__doc__)
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__)
     add_vehicle_arguments(parser)
-    return run_cli('model_info', _report, parser, argv)
+    return run_cli(PROG, _report, parser, argv)
 
 
 if __name__ == '__main__':

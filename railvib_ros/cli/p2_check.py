@@ -1,4 +1,4 @@
-"""``p2_check``: the P2 force of dipped joints on a track support, against Jenkins et al.
+"""``railvib p2-check``: the P2 force of dipped joints on a track support, against Jenkins et al.
 
 Runs the vehicle over the kinks of dipped joints on a one-layer track support (default
 ``jenkins_1974``, the equivalent track of Jenkins et al.'s formula) and prints, per speed and
@@ -23,7 +23,7 @@ from railvib_ros.errors import ConfigError
 
 __all__ = ['main', 'write_figure', 'write_table']
 
-PROG = 'p2_check'
+PROG = 'railvib p2-check'
 _WINDOW_S = (-0.005, 0.03)   # the figure's time around the joint (s)
 
 

@@ -1,4 +1,5 @@
-"""``simulate``: run the model on a preset and a front-axle irregularity CSV; write outputs.
+"""``railvib simulate``: run the model on a preset and a front-axle irregularity CSV; write
+outputs.
 
 The input CSV has a header and the columns ``position_m,left_m,right_m``: one row per 1 ms
 output step, the track position of the front axle and the left/right rail heights there (m).
@@ -30,6 +31,8 @@ from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 __all__ = ['INPUT_COLUMNS', 'main', 'read_profile_csv', 'write_outputs_csv']
 
 INPUT_COLUMNS = ('position_m', 'left_m', 'right_m')
+
+PROG = 'railvib simulate'
 
 
 def read_profile_csv(path: Path) -> np.ndarray:
@@ -101,13 +104,13 @@ def _simulate(arguments: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``simulate``."""
-    parser = argparse.ArgumentParser(prog='simulate', description=__doc__,
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('input', help='front-axle irregularity CSV (position_m,left_m,right_m)')
     parser.add_argument('output', help='output CSV to write')
     add_vehicle_arguments(parser)
     add_simulation_arguments(parser)
-    return run_cli('simulate', _simulate, parser, argv)
+    return run_cli(PROG, _simulate, parser, argv)
 
 
 if __name__ == '__main__':

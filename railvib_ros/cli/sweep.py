@@ -1,4 +1,4 @@
-"""``sweep``: the paper's stiffness study, Ks3 values × track conditions × seeds × presets.
+"""``railvib sweep``: the paper's stiffness study, Ks3 values × track conditions × seeds × presets.
 
 Example::
 
@@ -37,7 +37,7 @@ from railvib_ros.track.presets import load_track_config
 
 __all__ = ['build_parser', 'main', 'PROG', 'study_from_arguments']
 
-PROG = 'sweep'
+PROG = 'railvib sweep'
 
 
 def build_parser() -> argparse.ArgumentParser:

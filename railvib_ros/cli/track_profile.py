@@ -1,4 +1,5 @@
-"""``track_profile``: write a synthesised rail profile (CSV) and its PSD plot (PNG), no ROS.
+"""``railvib track-profile``: write a synthesised rail profile (CSV) and its PSD plot (PNG),
+no ROS.
 
 Example::
 
@@ -25,7 +26,7 @@ from railvib_ros.track.synthesis import RailProfileSynthesizer
 
 __all__ = ['build_parser', 'main', 'MAX_SAMPLES', 'PROG', 'run']
 
-PROG = 'track_profile'
+PROG = 'railvib track-profile'
 MAX_SAMPLES = 50_000_000
 
 

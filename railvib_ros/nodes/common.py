@@ -9,14 +9,17 @@ error, the node shuts down, exit code 1.
 """
 from __future__ import annotations
 
+import contextlib
 import enum
+import os
 import signal
 import sys
+import tempfile
 import threading
 import time
 import traceback
 import weakref
-from typing import Callable, Protocol, runtime_checkable
+from typing import Callable, Iterator, Protocol, runtime_checkable
 
 import rclpy
 import yaml
@@ -33,8 +36,8 @@ from railvib_ros.errors import ConfigError, RailvibError
 
 __all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ExecutorKind', 'EXIT_CONFIG_ERROR',
            'EXIT_OK', 'EXIT_WORKER_FAILED', 'LATCHED_QOS', 'log_at_exit', 'make_executor',
-           'ProgressListener', 'run_node', 'run_until_shutdown', 'SPIN_TIMEOUT_S',
-           'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS', 'Throttle',
+           'ProgressListener', 'quiet_at_shutdown', 'run_node', 'run_until_shutdown',
+           'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS', 'Throttle',
            'throttled_warning']
 
 EXIT_OK = 0
@@ -149,11 +152,7 @@ def run_node(
     stop_signals = {signal.SIGINT, signal.SIGTERM}
     signal.pthread_sigmask(signal.SIG_BLOCK, stop_signals)
     try:
-        check_params_files(argv)
-        try:
-            rclpy.init(args=argv)
-        except RuntimeError as exc:  # rcl's RCLError: arguments it cannot use
-            raise ConfigError(_one_line(exc).split(', at ')[0]) from None
+        _init_rclpy(argv)
         node = node_factory()
     except (RailvibError, ParameterException) as exc:
         print(f'{program}: error: {_one_line(exc)}', file=sys.stderr)
@@ -181,8 +180,66 @@ def run_node(
     return EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK
 
 
+def _init_rclpy(argv: list[str]) -> None:
+    """``rclpy.init``: rcl is the judge of a params file (it reads the ``!!python/tuple`` lists
+    launch_ros writes); when it refuses one, :func:`check_params_files` names the file and the
+    line where it can, else rcl's own reason is the message.
+
+    Raises:
+        ConfigError: arguments rcl cannot use (one line).
+    """
+    with _stderr_held() as held:
+        try:
+            rclpy.init(args=argv)
+        except RuntimeError as exc:  # rcl's RCLError
+            reason = _one_line(exc).split(', at ')[0].removeprefix('failed to initialize rcl: ')
+        else:
+            held.release()
+            return
+    check_params_files(argv)
+    raise ConfigError(reason)
+
+
+class _HeldStderr:
+    released = False
+
+    def release(self) -> None:
+        """Let what was held through (the call succeeded: its lines are not noise)."""
+        self.released = True
+
+
+@contextlib.contextmanager
+def _stderr_held() -> Iterator[_HeldStderr]:
+    # rcl logs "Failed to parse global arguments" beside the error it raises: a refused
+    # argument is to be one line, so what rcl writes is dropped unless the call succeeds
+    sys.stderr.flush()
+    saved_fd = os.dup(2)
+    with tempfile.TemporaryFile() as capture:
+        os.dup2(capture.fileno(), 2)
+        held = _HeldStderr()
+        try:
+            yield held
+        finally:
+            os.dup2(saved_fd, 2)
+            os.close(saved_fd)
+            if held.released:
+                capture.seek(0)
+                sys.stderr.buffer.write(capture.read())
+                sys.stderr.flush()
+
+
+class _ParamsFileLoader(yaml.SafeLoader):
+    """YAML as rcl reads a params file: safe, and the ``!!python/tuple`` of launch_ros a list."""
+
+
+_ParamsFileLoader.add_constructor(
+    'tag:yaml.org,2002:python/tuple',
+    lambda loader, node: loader.construct_sequence(node))  # type: ignore[arg-type]
+
+
 def check_params_files(argv: list[str]) -> None:
-    """Refuse a ``--params-file`` that is missing or not YAML, before rcl reads it.
+    """Explain a ``--params-file`` rcl refused: missing, not YAML (with the line), or not a
+    mapping of node names to mappings.
 
     Raises:
         ConfigError: naming the file and what is wrong with it.
@@ -192,7 +249,7 @@ def check_params_files(argv: list[str]) -> None:
             continue
         try:
             with open(path, encoding='utf-8') as stream:
-                document = yaml.safe_load(stream)
+                document = yaml.load(stream, Loader=_ParamsFileLoader)
         except OSError as exc:
             raise ConfigError(f'--params-file {path}: {exc.strerror}') from None
         except yaml.YAMLError as exc:
@@ -283,6 +340,20 @@ def run_until_shutdown(node: Node, body: Callable[[], None]) -> None:
         traceback.print_exc()
         node.get_logger().fatal(f'worker thread failed, shutting down: {_one_line(exc)}')
         node.context.try_shutdown()
+
+
+def quiet_at_shutdown(node: Node, callback: Callable[[], None]) -> Callable[[], None]:
+    """``callback`` for a timer that publishes or queries the graph: a SIGINT or SIGTERM may
+    shut the context down while the executor runs it, and the error that raises then is the
+    shutdown, not a failure (rclpy would log it as a fatal exception in the callback)."""
+    def run() -> None:
+        try:
+            callback()
+        except Exception:  # noqa: BLE001 - rclpy raises RCLError (not exported) when dead
+            if node.context.ok():
+                raise
+
+    return run
 
 
 def log_at_exit(node: Node, message: str) -> None:

@@ -57,8 +57,11 @@ class ParameterSpec:
         description = self.description
         if self.choices:
             description += f' (one of: {", ".join(self.choices)})'
+        # a live parameter is dynamically typed so that a value of the wrong type reaches the
+        # node's own check (problem()) and is refused with its reason, not rclpy's type code
         descriptor = ParameterDescriptor(name=self.name, type=_TYPES[self.kind],
-                                         description=description, read_only=self.read_only)
+                                         description=description, read_only=self.read_only,
+                                         dynamic_typing=not self.read_only)
         if self.kind is float and self.low is not None and self.high is not None:
             descriptor.floating_point_range = [FloatingPointRange(
                 from_value=float(self.low), to_value=float(self.high), step=0.0)]
@@ -121,34 +124,52 @@ def declare_parameters(node: Node, specs: Sequence[ParameterSpec],
         default = defaults[spec.name]
         if spec.kind is float and isinstance(default, int) and not isinstance(default, bool):
             default = float(default)
-        if spec.kind is list and not default:  # rclpy would type [] as a byte array
-            default = Parameter.Type.STRING_ARRAY
         try:
-            parameter = node.declare_parameter(spec.name, default, spec.descriptor())
+            value = _declare(node, spec, default)
         except Exception as error:  # noqa: BLE001 - rclpy raises several types for bad values
             raise ConfigError(f'{node.get_name()}: parameter {spec.name}: {error}') from None
-        if parameter.value is None:   # `[]` on the command line: rclpy cannot type it
-            if spec.kind is not list:
-                raise ConfigError(f'{node.get_name()}: parameter {spec.name}: no value')
-            value: Any = []
-        else:
-            value = list(parameter.value) if spec.kind is list else parameter.value
+        if value is None:
+            raise ConfigError(f'{node.get_name()}: parameter {spec.name}: no value')
         problem = spec.problem(value)
         if problem:
             raise ConfigError(f'{node.get_name()}: parameter {problem}')
-        values[spec.name] = value
+        values[spec.name] = float(value) if spec.kind is float else value
     return values
 
 
-def check_parameter_changes(specs: Mapping[str, ParameterSpec],
+def _declare(node: Node, spec: ParameterSpec, default: Any) -> Any:
+    """Declare one parameter; return its value (the override where one is given; None: the
+    override has no value)."""
+    override = getattr(node, '_parameter_overrides', {}).get(spec.name)
+    if spec.kind is list and not (default if override is None else override.value):
+        # rclpy types a [] default as a byte array, and `[]` in a params file or on the
+        # command line comes as "not set"; a STRING_ARRAY declared without a value is "not
+        # set" too, and get/dump then answer nothing for the whole request. So the empty list
+        # is declared typed, by the step declare_parameter takes after its type inference.
+        node._declare_parameter_common(
+            [Parameter(spec.name, Parameter.Type.STRING_ARRAY, [])],
+            {spec.name: spec.descriptor()})
+        return []
+    if spec.kind is list and not default:
+        default = Parameter.Type.STRING_ARRAY  # the override gives the value
+    value = node.declare_parameter(spec.name, default, spec.descriptor()).value
+    return list(value) if spec.kind is list and value is not None else value
+
+
+def check_parameter_changes(node: Node, specs: Mapping[str, ParameterSpec],
                             parameters: Sequence[Parameter]) -> SetParametersResult:
-    """Validate a set-parameters request against the specs (type, finiteness, range)."""
+    """Validate a set-parameters request against the specs (type, finiteness, range); an
+    on-set callback of ``node``."""
     for parameter in parameters:
         spec = specs.get(parameter.name)
         if spec is None:
             continue  # use_sim_time and other rclpy parameters
         problem = spec.problem(parameter.value)
         if problem:
+            for name in (p.name for p in parameters if p.name in specs):
+                # rclpy gave a dynamically typed descriptor the refused value's type before
+                # asking: the descriptor is to describe the value the node keeps
+                node.describe_parameter(name).type = node.get_parameter(name).type_.value
             return SetParametersResult(successful=False, reason=problem)
     return SetParametersResult(successful=True)
 

@@ -15,7 +15,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from railvib_ros import graph
-from railvib_ros.nodes.common import LATCHED_QOS
+from railvib_ros.nodes.common import LATCHED_QOS, quiet_at_shutdown
 from railvib_ros.readiness import endpoint_name, matched_peers, missing_links, ReadyReport
 
 __all__ = ['READY_QOS', 'ReadinessGate', 'ReadinessReporter']
@@ -65,7 +65,7 @@ class ReadinessReporter:
         self._counts: tuple[int, ...] = ()
         self._unchanged = 0
         # steady: with use_sim_time the ROS clock may wait on the /clock this node publishes
-        self.timer = node.create_timer(REPORT_PERIOD_S, self._report,
+        self.timer = node.create_timer(REPORT_PERIOD_S, quiet_at_shutdown(node, self._report),
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _report(self) -> None:

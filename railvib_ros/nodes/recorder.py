@@ -41,7 +41,8 @@ from railvib_ros import graph
 from railvib_ros.errors import ConfigError
 from railvib_ros.flow import recorder_report, REPORT_PERIOD_S
 from railvib_ros.nodes.common import (
-    ExecutorKind, LATCHED_QOS, log_at_exit, run_node, STREAM_QOS, throttled_warning)
+    ExecutorKind, LATCHED_QOS, log_at_exit, quiet_at_shutdown, run_node, STREAM_QOS,
+    throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 from railvib_ros.health import recorder_health
@@ -149,7 +150,7 @@ class BagRecorder(Node):
         ReadinessReporter(self)
         self._diagnostics = DiagnosticsPublisher(self)
         self._reported_unclocked = 0
-        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
+        self.create_timer(DIAGNOSTICS_PERIOD_S, quiet_at_shutdown(self, self._publish_diagnostics),
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(wanted)} topics to {path} ({storage})')
 

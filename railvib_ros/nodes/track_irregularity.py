@@ -29,7 +29,8 @@ from railvib_ros import graph
 from railvib_ros.errors import ConfigError, ParameterRangeError
 from railvib_ros.health import generator_health
 from railvib_ros.nodes.common import (
-    ProgressListener, run_node, run_until_shutdown, stream_publisher, throttled_warning)
+    ProgressListener, quiet_at_shutdown, run_node, run_until_shutdown, stream_publisher,
+    throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
@@ -148,7 +149,7 @@ class TrackIrregularityNode(Node):
         self._wait_began = time.monotonic()
         self._ended = False
         self._diagnostics = DiagnosticsPublisher(self)
-        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
+        self.create_timer(DIAGNOSTICS_PERIOD_S, quiet_at_shutdown(self, self._publish_diagnostics),
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name='streamer', daemon=True)

@@ -43,8 +43,8 @@ from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.follower import FollowedStep, TrackFollower
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.nodes.common import (
-    CLOCK_QOS, LATCHED_QOS, log_at_exit, ProgressListener, run_node, run_until_shutdown,
-    STREAM_QOS, stream_publisher, throttled_warning)
+    CLOCK_QOS, LATCHED_QOS, log_at_exit, ProgressListener, quiet_at_shutdown, run_node,
+    run_until_shutdown, STREAM_QOS, stream_publisher, throttled_warning)
 from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of, ParameterSpec,
     refuse_unknown_parameters)
@@ -217,7 +217,7 @@ class VehicleSimulatorNode(Node):
         self.add_pre_set_parameters_callback(before_set)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
-        self.create_timer(values['status_period_s'], self._publish_status,
+        self.create_timer(values['status_period_s'], quiet_at_shutdown(self, self._publish_status),
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         ReadinessReporter(self)
         self._make_flow_control()
@@ -301,7 +301,8 @@ class VehicleSimulatorNode(Node):
         self._reported: tuple[str, int] | None = None
         self._reported_at = 0.0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(REPORT_PERIOD_S, self._report_progress, clock=steady)
+        self.create_timer(REPORT_PERIOD_S, quiet_at_shutdown(self, self._report_progress),
+                          clock=steady)
         self._progress = ProgressListener(self) if self._lockstep else None
 
     def _report_progress(self) -> None:
@@ -369,7 +370,7 @@ class VehicleSimulatorNode(Node):
             self._condition.notify()
 
     def _on_set_parameters(self, parameters) -> object:
-        return check_parameter_changes(self._specs, parameters)
+        return check_parameter_changes(self, self._specs, parameters)
 
     def _after_set_parameters(self, parameters) -> None:
         self._counters.parameter_changes += 1

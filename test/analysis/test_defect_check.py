@@ -66,5 +66,6 @@ def test_command_writes_the_figure_and_the_table(tmp_path, capsys):
 def test_bad_input_is_one_line(tmp_path, capsys, arguments, reason):
     assert defect_check.main(arguments + ['--output-dir', str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith('defect_check: error: ') and reason in err and err.count('\n') == 1
+    assert err.startswith('railvib defect-check: error: ')
+    assert reason in err and err.count('\n') == 1
     assert not list(tmp_path.iterdir())

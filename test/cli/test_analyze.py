@@ -101,7 +101,7 @@ def test_analyze_matches_offline_metrics(tmp_path, capsys) -> None:
 
 def test_analyze_errors_are_one_line(tmp_path, capsys) -> None:
     assert main([str(tmp_path / 'missing')]) == 2
-    assert capsys.readouterr().err.strip().startswith('analyze: error: ')
+    assert capsys.readouterr().err.strip().startswith('railvib analyze: error: ')
     rows = _offline_run()[0][:20]
     bag = _write_mcap(tmp_path / 'bag', rows)
     assert main([str(bag), '--topic', '/nothing', '--output-dir', str(tmp_path / 'o')]) == 2

@@ -57,5 +57,6 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, arguments, r
     out = tmp_path / 'out'
     assert main(arguments + ['--output-dir', str(out), '--no-progress']) == 2
     err = capsys.readouterr().err
-    assert err.startswith('design_study: error: ') and reason in err and err.count('\n') == 1
+    assert err.startswith('railvib design-study: error: ')
+    assert reason in err and err.count('\n') == 1
     assert not out.exists()

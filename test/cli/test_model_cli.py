@@ -34,7 +34,7 @@ def test_model_info_warns_for_as_printed_preset(capsys):
 def test_model_info_unknown_preset_is_one_line(capsys):
     assert model_info.main(['--preset', 'maglev']) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith('model_info: error:') and '\n' not in err
+    assert err.startswith('railvib model-info: error:') and '\n' not in err
 
 
 def _profile(path, rows):

@@ -108,4 +108,5 @@ def _report_tables(text: str) -> dict[tuple[str, str], dict[str, list[str]]]:
 def test_sweep_errors_are_one_line(capsys) -> None:
     assert main(['--presets', 'nonexistent', '--no-progress']) == 2
     err = capsys.readouterr().err
-    assert err.startswith('sweep: error: ') and 'nonexistent' in err and err.count('\n') == 1
+    assert err.startswith('railvib sweep: error: ')
+    assert 'nonexistent' in err and err.count('\n') == 1

@@ -25,7 +25,7 @@ def test_paper_preset_warns_about_validity(tmp_path, capsys):
     status = main(['--preset', 'paper_condition_3', '--duration-s', '0.5',
                    '--csv', str(tmp_path / 'p.csv'), '--png', str(tmp_path / 'p.png')])
     assert status == 0
-    assert 'track_profile: warning: band' in capsys.readouterr().err
+    assert 'railvib track-profile: warning: band' in capsys.readouterr().err
 
 
 def test_unknown_preset_fails_cleanly(tmp_path, capsys):
@@ -33,7 +33,7 @@ def test_unknown_preset_fails_cleanly(tmp_path, capsys):
                    '--png', str(tmp_path / 'x.png')])
     err = capsys.readouterr().err
     assert status == 2
-    assert err.startswith('track_profile: error: ') and err.count('\n') == 1
+    assert err.startswith('railvib track-profile: error: ') and err.count('\n') == 1
     assert 'Traceback' not in err and not (tmp_path / 'x.csv').exists()
 
 
@@ -50,4 +50,4 @@ def test_bad_config_file_and_bad_values_fail_cleanly(tmp_path, capsys):
     assert 'seed must be an integer >= 0' in capsys.readouterr().err
     assert main(['--csv', str(tmp_path / 'no' / 'dir.csv'),
                  '--png', str(tmp_path / 'w.png')]) == 2
-    assert capsys.readouterr().err.startswith('track_profile: error: ')
+    assert capsys.readouterr().err.startswith('railvib track-profile: error: ')

@@ -57,6 +57,19 @@ def test_a_bad_params_file_is_one_line_and_exit_2(tmp_path, text, message):
     assert len(lines) == 1 and message in lines[0], lines
 
 
+def test_a_params_file_as_launch_ros_writes_it_is_read_by_rcl(tmp_path):
+    # launch_ros dumps list parameters as Python tuples: rcl reads them, so must the node (the
+    # value out of range shows that the file was read and its values reached the node)
+    path = tmp_path / 'launch_params.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    wait_for_nodes: !!python/tuple\n'
+                    '    - /bag_recorder\n    substeps: 1000\n')
+    done = _run_node(['--ros-args', '--params-file', str(path)])
+    assert done.returncode == 2
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith('vehicle_simulator: error: vehicle_simulator: parameter substeps: ')
+    assert 'out of range' in line and '1000' in line
+
+
 def test_a_config_dir_that_does_not_exist_is_refused():
     done = _run_node([], RAILVIB_CONFIG_DIR='/nonexistent')
     assert done.returncode == 2

@@ -246,6 +246,8 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
         result = probe.set_parameter(SIM, name, value)
         assert not result.successful, label
         assert result.reason, label
+        if 'not a number' in label or 'wrong type' in label:  # the node's reason, not rclpy's
+            assert f"{STIFFNESS} must be a number, got 'stiff'" == result.reason, label
         probe.wait(0.05)
     before = len(probe.steps)
     probe.wait(0.5)

@@ -8,7 +8,7 @@ import yaml
 
 from railvib_ros.config import config_path
 from railvib_ros.errors import ConfigError
-from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.presets import load_vehicle_config, logger
 
 
 def test_package_config_loads(vehicle_config):
@@ -20,10 +20,17 @@ def test_package_config_loads(vehicle_config):
 
 
 def test_absurd_static_deflection_warns_only_for_as_printed(vehicle_config, caplog):
-    with caplog.at_level(logging.WARNING):
-        vehicle_config.preset('physical')
-        vehicle_config.preset('paper_as_printed')
-    warnings = [r.getMessage() for r in caplog.records if 'absurd' in r.getMessage()]
+    # the handler on the module's logger: where launch is imported (launch_testing's pytest
+    # plugin) loggers made afterwards do not propagate to the root logger caplog listens on
+    logger.addHandler(caplog.handler)
+    try:
+        with caplog.at_level(logging.WARNING, logger=logger.name):
+            vehicle_config.preset('physical')
+            vehicle_config.preset('paper_as_printed')
+    finally:
+        logger.removeHandler(caplog.handler)
+    records = {id(record): record for record in caplog.records}.values()  # once, if both
+    warnings = [r.getMessage() for r in records if 'absurd' in r.getMessage()]
     assert len(warnings) == 1 and 'paper_as_printed' in warnings[0]
     assert 'secondary' in warnings[0]
 
