@@ -20,13 +20,18 @@ rail, Newmark with 10 sub-steps on the smooth rail, nonlinear Hertz) and each in
   filter bank of ``railvib_ros.model.filterbank``; the bank's construction is part of the
   first run and shown apart) against the same run stepped (every step pushed) and a bare
   numpy loop of the step's matrix product, with the largest differences of the hub
-  accelerations and contact forces between whole and stepped.
+  accelerations and contact forces between whole and stepped;
+- the same default 10 s run with the process's BLAS at its default (one thread per core, as
+  in a user's program that imports the core) and at one thread: ``VehicleSimulator.run`` takes
+  one thread itself, so the two cost the same; the run without that limit (its inner path) at
+  the default threads is what a user paid before.
 
 Run with ``.venv/bin/python benchmarks/bench_model.py``.
 """
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 
 import numpy as np
@@ -49,7 +54,7 @@ BAND_LOW = (1.0, 3.0, 7.0, 13.0, 25.0, 60.0, 100.0)   # × rate / 1 kHz: up to 0
 BAND_HIGH = (150.0, 250.0)                            # 0.15-0.25 × rate
 STATE_SIZE = 3 * DOF_COUNT                            # [q, q̇, q̈]
 
-limit_blas_threads()  # as the nodes and the commands run the model
+limit_blas_threads()  # as the nodes and the commands run the model (blas_threads undoes it)
 
 
 def hub_mode_error(params, settings) -> float:
@@ -107,6 +112,7 @@ def main() -> None:
                   f'{cost:8.1f}')
     hertz_cases(params, config.scheme('hertz'))
     whole_runs(params, base)
+    blas_threads(params, base)
 
 
 def hertz_cases(params, settings) -> None:
@@ -178,6 +184,38 @@ def whole_runs(params, base) -> None:
         loop_ms = _best_ms(lambda _: _numpy_loop(matrix, windows), make, 3)
         print(f'{name:34s} {whole_ms:10.1f} {bank_ms:10.1f} {stepped_ms:12.1f} '
               f'{loop_ms:10.1f} {accel:13.1e} {force:10.1e}')
+
+
+def blas_threads(params, base) -> None:
+    """The default 10 s whole run at the default BLAS threads and at one, µs per step."""
+    import threadpoolctl
+
+    track = load_track_config().preset()
+    rail = axle_rail_inputs(RailProfileSynthesizer.from_preset(track),
+                            trailing_m=trailing_distances_m(params), step_count=10000,
+                            substeps=1, sample_step_m=track.step_m)
+
+    def make():
+        simulator = VehicleSimulator(params=params, settings=base)
+        simulator.start_on_rail(rail[0])
+        return simulator
+
+    def unlimited(simulator):  # the whole-run path without run()'s own BLAS limit
+        simulator._run(rail, flush=True, whole=True)
+
+    threads = os.cpu_count() or 1
+    cases = {}
+    with threadpoolctl.threadpool_limits(limits=threads, user_api='blas'):
+        cases[f'run(), BLAS default ({threads} threads)'] = _best_ms(
+            lambda simulator: simulator.run(rail), make, 7)
+        cases[f'inner path, BLAS default ({threads} threads)'] = _best_ms(unlimited, make, 7)
+    with threadpoolctl.threadpool_limits(limits=1, user_api='blas'):
+        cases['run(), BLAS 1 thread'] = _best_ms(lambda simulator: simulator.run(rail), make, 7)
+    reference = cases['run(), BLAS 1 thread']
+    print(f'\n{"10 s default run, BLAS threads":44s} {"µs/step":>8s} {"vs 1 thread":>11s}')
+    for name, milliseconds in cases.items():
+        print(f'{name:44s} {1e3 * milliseconds / len(rail):8.2f} '
+              f'{milliseconds / reference:10.2f}x')
 
 
 def _best_ms(run, make, repeats: int) -> float:

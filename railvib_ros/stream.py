@@ -4,7 +4,10 @@ A chunk is a std_msgs/Float64MultiArray with two layout dimensions, ``samples`` 
 ``index,position_m,left_m,right_m`` (4), and 4·n values in row-major order: per sample, the
 sample index since the generator started, the front-axle track position (m) and the left and
 right rail heights (m). The first dimension's label may carry the stream's identity and sample
-rate, ``samples;stream=<id>;rate_hz=<rate>`` (our generator always sends both). The generator
+rate, ``samples;stream=<id>;rate_hz=<rate>`` (our generator always sends both), and on the
+last chunk of a stream that ends (the generator's ``duration_s``) ``;end=1``: the simulator
+then takes the steps still waiting for look-ahead on the rail continued past the last sample
+(flagged ``bridged``), so N samples give N steps. The generator
 encodes with :func:`chunk_layout` and the simulator checks every chunk with
 :class:`StreamMonitor` before anything reaches the model.
 
@@ -33,7 +36,7 @@ Continuity (what the simulator does with each chunk, :class:`Verdict`):
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -50,14 +53,17 @@ _POSITION_TOLERANCE = 0.5       # of a sample spacing: what "follows" means for 
 _RATE_TOLERANCE = 1e-6          # relative
 
 
-def chunk_layout(sample_count: int, *, stream_id: str = '',
-                 rate_hz: float = 0.0) -> list[tuple[str, int, int]]:
-    """Layout dimensions (label, size, stride) of a chunk of ``sample_count`` samples."""
+def chunk_layout(sample_count: int, *, stream_id: str = '', rate_hz: float = 0.0,
+                 ends_stream: bool = False) -> list[tuple[str, int, int]]:
+    """Layout dimensions (label, size, stride) of a chunk of ``sample_count`` samples;
+    ``ends_stream``: the stream's last chunk."""
     label = SAMPLES_LABEL
     if stream_id:
         label += f';stream={stream_id}'
     if rate_hz:
         label += f';rate_hz={rate_hz:.17g}'
+    if ends_stream:
+        label += ';end=1'
     return [(label, sample_count, sample_count * FIELD_COUNT),
             (FIELDS_LABEL, FIELD_COUNT, FIELD_COUNT)]
 
@@ -111,12 +117,14 @@ class CheckedChunk:
         samples: (n, 4): position (m), left and right rail height (m), bridged flag (0/1);
             ``None`` when the chunk is dropped or refused.
         new_segment: the samples begin a new segment (the model starts again at rest).
+        ends_stream: the stream ends with these samples (its last chunk).
         reason: why a chunk was not simply accepted.
     """
 
     verdict: Verdict
     samples: np.ndarray | None
     new_segment: bool = False
+    ends_stream: bool = False
     reason: str = ''
 
 
@@ -192,7 +200,10 @@ class StreamMonitor:
             return CheckedChunk(Verdict.MALFORMED, None,
                                 reason='indices not consecutive or positions not increasing')
         chunk = _Chunk(header.get('stream', ''), int(indices[0]), rows[:, 1:].copy())
-        return self._order(chunk)
+        checked = self._order(chunk)
+        if checked.samples is not None and header.get('end') == '1':
+            checked = replace(checked, ends_stream=True)
+        return checked
 
     def _order(self, chunk: _Chunk) -> CheckedChunk:
         if self._next_index is None:

@@ -163,3 +163,13 @@ def test_one_sample_chunks_learn_the_spacing():
     monitor = _monitor()
     verdicts = [monitor.check(*_chunk(index, count=1)).verdict for index in range(5)]
     assert verdicts == [Verdict.ACCEPTED] * 5
+
+
+def test_the_last_chunk_of_a_stream_says_it_ends_it():
+    monitor = _monitor()
+    labels, sizes, data = _chunk(0)
+    assert not monitor.check(labels, sizes, data).ends_stream
+    layout = chunk_layout(10, stream_id='a', rate_hz=RATE_HZ, ends_stream=True)
+    assert layout[0][0] == f'samples;stream=a;rate_hz={RATE_HZ:.17g};end=1'
+    last = monitor.check([d[0] for d in layout], [d[1] for d in layout], _chunk(10)[2])
+    assert last.verdict is Verdict.ACCEPTED and last.ends_stream and not last.new_segment

@@ -75,7 +75,9 @@ def read_step_rows(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> np.ndarr
     except InputFileError:
         raise
     except Exception as exc:  # noqa: BLE001 - rosbags raises many types; report one line
-        raise InputFileError(f'{path}: cannot read bag: {type(exc).__name__}: {exc}') from None
+        raise InputFileError(f'{path}: cannot read bag: {type(exc).__name__}: {exc} (a bag whose '
+                             f'recorder was killed: railvib bag-repair {path}, or railvib '
+                             'analyze --repair)') from None
     if not rows:
         raise InputFileError(f'{path}: {topic} holds no messages')
     table = np.vstack(rows)

@@ -26,6 +26,7 @@ from railvib_ros.model.reconstruction import continuation, kernel, Reconstructio
 from railvib_ros.model.simulator import (
     linear_filter_bank, linear_output_matrix, ModelOutputs)
 from railvib_ros.track.defects import WheelFlat, wheel_flat_heights
+from railvib_ros.threads import one_blas_thread
 
 __all__ = ['axle_rail_inputs', 'BatchResult', 'run_batch', 'UniformProfile']
 
@@ -59,6 +60,7 @@ def _run_samples(rail: np.ndarray, reconstruction: ReconstructionKernel) -> np.n
                       continuation(recent, lookahead_steps * per_step)])
 
 
+@one_blas_thread()
 def run_batch(params: VehicleParameters, settings: SimulationSettings,
               stiffnesses_n_per_m: np.ndarray | list[float],
               rail_heights_m: np.ndarray) -> BatchResult:

@@ -8,8 +8,9 @@ restart never reaches the model as a rail step. A vehicle at rest on a rail in m
 and slopes that are not 0) would still start with an impact, so such a segment's rail is faded
 in from its first heights, raised-cosine over ``segment_fade_in_s`` (vehicle.yaml), as the
 generator fades its profile in from 0 at its start; those steps are flagged ``bridged``. Ending
-a segment first takes its last steps on the rail continued past its last sample (flagged
-``bridged``); the step index goes on.
+a segment (a new one begins, or :meth:`TrackFollower.finish_segment` at the stream's end) first
+takes its last steps on the rail continued past its last sample (flagged ``bridged``); the step
+index goes on, and samples after an end begin a new segment.
 """
 from __future__ import annotations
 
@@ -135,10 +136,12 @@ class TrackFollower:
         fading[:, 3] = 1.0
 
     def finish_segment(self) -> list[FollowedStep]:
-        """Take the current segment's remaining steps on its rail continued past the end."""
+        """Take the current segment's remaining steps on its rail continued past the end; the
+        next samples begin a new segment."""
         steps = [self._followed(result, True, self._flags.popleft()[1])
                  for result in self._simulator.flush()]
         self._flags.clear()
+        self._buffer = None
         return steps
 
     def _followed(self, result: StepResult, bridged: bool, starved: bool) -> FollowedStep:

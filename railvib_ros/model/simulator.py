@@ -18,6 +18,7 @@ from railvib_ros.model.integrator import (
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
 from railvib_ros.model.reconstruction import continuation, kernel
+from railvib_ros.threads import one_blas_thread
 
 __all__ = ['CompiledModel', 'ElasticLayerPlan', 'floor_point_map', 'FLOOR_POINT_NAMES',
            'linear_filter_bank', 'linear_output_matrix', 'ModelOutputs', 'OUTPUT_FIELDS',
@@ -592,9 +593,11 @@ class VehicleSimulator:
         (:mod:`railvib_ros.model.filterbank`): the same outputs as pushing the samples one by
         one, to the step loop's own rounding (< 1e-9 m/s² on the default track), and the same
         state, sample buffer and step index left behind. Hertz contact and a ramp in progress
-        (it blends two models per step) are stepped.
+        (it blends two models per step) are stepped. BLAS runs one thread meanwhile (4.8x
+        faster here than its default threads: railvib_ros.threads).
         """
-        return self._run(rail_heights_m, flush=flush, whole=True)
+        with one_blas_thread():
+            return self._run(rail_heights_m, flush=flush, whole=True)
 
     def _run(self, rail_heights_m: np.ndarray, *, flush: bool, whole: bool) -> RunResult:
         rail = np.asarray(rail_heights_m, dtype=float)

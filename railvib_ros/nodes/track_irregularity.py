@@ -165,11 +165,12 @@ class TrackIrregularityNode(Node):
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
 
-    def _layout(self, count: int) -> list[MultiArrayDimension]:
+    def _layout(self, count: int, *, last: bool = False) -> list[MultiArrayDimension]:
         # a new identity per run, so a consumer tells a restart from a stray chunk
         return [MultiArrayDimension(label=label, size=size, stride=stride)
                 for label, size, stride in chunk_layout(count, stream_id=self._stream_id,
-                                                        rate_hz=self._rate_hz)]
+                                                        rate_hz=self._rate_hz,
+                                                        ends_stream=last)]
 
     def _loop(self) -> None:
         run_until_shutdown(self, self._stream_chunks)
@@ -220,8 +221,9 @@ class TrackIrregularityNode(Node):
                     if count <= 0:
                         self._ended = True
                         return
-                    if count < self._chunk:  # the last chunk ends exactly at duration_s
-                        message.layout.dim = self._layout(count)
+                    if self._stream.next_index + count == self._total_samples:
+                        # the last chunk ends exactly at duration_s and says so
+                        message.layout.dim = self._layout(count, last=True)
                 first, positions, left, right = self._stream.next_chunk(count)
                 data = array.array('d')
                 data.frombytes(encode_chunk(first, positions, left, right).tobytes())

@@ -364,8 +364,9 @@ class VehicleSimulatorNode(Node):
             if self._queue.maxlen is not None:
                 overflow = len(self._queue) + len(checked.samples) - self._queue.maxlen
                 self._counters.dropped_samples += max(overflow, 0)
-            rows = np.hstack([checked.samples, np.zeros((len(checked.samples), 1))])
+            rows = np.hstack([checked.samples, np.zeros((len(checked.samples), 2))])
             rows[0, 4] = float(checked.new_segment)
+            rows[-1, 5] = float(checked.ends_stream)
             self._queue.extend(rows.tolist())  # plain lists unpack fastest
             self._condition.notify()
 
@@ -405,8 +406,9 @@ class VehicleSimulatorNode(Node):
                 while len(self._queue) < per_step and not self._stop.is_set():
                     self._condition.wait(timeout=0.1)
             steps: list = []
+            # a new segment only first, the stream's end only last
             while len(steps) < max_steps and len(self._queue) >= per_step and not (
-                    steps and self._queue[0][4]):
+                    steps and (self._queue[0][4] or steps[-1][-1][5])):
                 steps.append([self._queue.popleft() for _ in range(per_step)])
             return steps or None
 
@@ -470,10 +472,13 @@ class VehicleSimulatorNode(Node):
             self._simulator.apply(plan)
             self._transients.change(ramp_s)
             self._counters.stiffness_changes += 1
-        # a sample row: position, left, right, bridged flag, begins-a-segment flag (stream.py);
-        # a segment begins with an output step (_on_chunk aligns it)
-        for step in self._follower.push_steps(
-                steps_samples, new_segment=bool(steps_samples[0][0][4]), starved=waited):
+        # a sample row: position, left, right, bridged flag, begins-a-segment flag, ends-the-
+        # stream flag (stream.py); a segment begins with an output step (_on_chunk aligns it)
+        steps = self._follower.push_steps(
+            steps_samples, new_segment=bool(steps_samples[0][0][4]), starved=waited)
+        if steps_samples[-1][-1][5]:  # the last steps on the rail continued past the end
+            steps += self._follower.finish_segment()
+        for step in steps:
             self._counters.steps += 1
             self._publish(step)
 

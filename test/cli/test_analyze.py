@@ -121,3 +121,14 @@ def test_short_segments_get_metrics_without_a_fluctuation_coefficient(length) ->
     assert len(short) == len(WHEEL_NAMES) and all(row['steps'] == length for row in short)
     assert all(np.isnan(row['fluctuation_coefficient']) for row in short)
     assert all(np.isfinite(row['accel_rms_m_per_s2']) for row in short)
+
+
+def test_a_torn_bag_is_refused_with_its_remedy(tmp_path, capsys) -> None:
+    # what a killed recorder leaves: an MCAP file without its summary and footer
+    bag = _write_mcap(tmp_path / 'bag', _offline_run()[0][:20])
+    (mcap,) = bag.glob('*.mcap')
+    mcap.write_bytes(mcap.read_bytes()[:-200])
+    assert main([str(bag), '--output-dir', str(tmp_path / 'o')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'cannot read bag' in err
+    assert f'railvib bag-repair {bag}' in err and 'railvib analyze --repair' in err

@@ -7,11 +7,7 @@ import pytest
 
 from railvib_ros.cli import demo
 from railvib_ros.analysis.study import load_study
-from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.parameters import node_defaults
-
-LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
 
 
 def test_demo_records_and_summarises_a_stiffness_change(tmp_path, capsys):
@@ -27,8 +23,8 @@ def test_demo_records_and_summarises_a_stiffness_change(tmp_path, capsys):
     assert (run / 'analysis' / 'analysis_time_history.png').is_file()
     with (run / 'analysis' / 'analysis_metrics.csv').open() as stream:
         rows = list(csv.DictReader(stream))
-    # two settled Ks3 segments (the preset's, then the new value) × 8 wheels, 4000 steps in
-    # all but the last samples' (the rail reconstruction's look-ahead), the settling time at
+    # two settled Ks3 segments (the preset's, then the new value) × 8 wheels, the 4000 steps
+    # of 4000 samples (the stream's end flushed) but the settling time at
     # the start (study.yaml's analysis_start_s) and the ramp between them
     # (stiffness_ramp_s), which are not analysed
     assert sorted({float(row['ks3_n_per_m']) for row in rows}) == [1.0e8, 3.0e8]
@@ -36,7 +32,7 @@ def test_demo_records_and_summarises_a_stiffness_change(tmp_path, capsys):
     steps = sum(int(row['steps']) for row in rows if row['wheel'] == 'axle1_left')
     ramp_steps = round(node_defaults('vehicle_simulator')['stiffness_ramp_s'] / 1e-3)
     settle_steps = round(load_study().analysis_start_s / 1e-3)
-    assert steps == pytest.approx(4000 - LOOKAHEAD - ramp_steps - settle_steps, abs=10)
+    assert steps == pytest.approx(4000 - ramp_steps - settle_steps, abs=10)
     assert 'not analysed' in out
 
 

@@ -104,3 +104,17 @@ def test_a_wheel_flat_acts_once_a_turn_on_its_wheel_as_offline():
     hits = strong[np.r_[True, np.diff(strong) > turn_steps / 2]]   # the first of each turn
     assert len(hits) == 7 and hits[0] == pytest.approx(flat.start_m / 0.01, abs=6)
     np.testing.assert_allclose(np.diff(hits), turn_steps, atol=2)
+
+
+def test_after_a_stream_end_every_sample_was_a_step_and_the_next_begin_a_segment():
+    # N samples, N steps: the last ones on the rail continued past the end, flagged bridged
+    follower = _follower()
+    rows = _rows(600, 0, np.random.default_rng(2))
+    steps = follower.push_steps([[row] for row in rows], new_segment=True)
+    lookahead = follower.simulator.lookahead_steps
+    assert len(steps) == 600 - lookahead
+    steps += follower.finish_segment()
+    assert [s.step_index for s in steps] == list(range(1, 601))
+    assert all(s.bridged for s in steps[-lookahead:])
+    after = follower.push_steps([[row] for row in _rows(100, 2000, np.random.default_rng(3))])
+    assert {s.segment for s in after} == {1} and after[0].step_index == 601

@@ -134,13 +134,13 @@ def offline_run(*, sample_count: int, seed: int | None = None,
     simulator = VehicleSimulator(params=params, settings=settings,
                                  input_samples_per_step=substeps)
     simulator.start_on_rail(rail[0] if substeps == 1 else rail[0][0])
-    # like the node: no flush, the last steps wait for look-ahead that never comes
+    # like the node on a stream that ends (duration_s): the last steps on the continued rail
     if stiffness_change is None:
-        return simulator.run(rail, flush=False)
+        return simulator.run(rail)
     step, stiffness = stiffness_change
     first = simulator.run(rail[:step + simulator.lookahead_steps], flush=False)
     simulator.set_elastic_layer(stiffness_n_per_m=stiffness, ramp_s=ramp_s)
-    second = simulator.run(rail[step + simulator.lookahead_steps:], flush=False)
+    second = simulator.run(rail[step + simulator.lookahead_steps:])
     return RunResult(*(np.concatenate([a, b]) for a, b in zip(
         (first.time_s, first.hub_acceleration_m_per_s2, first.contact_force_n,
          first.contact_lost, first.floor_acceleration_m_per_s2),

@@ -18,8 +18,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from railvib_ros import graph
-from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import CLOCK_QOS
 from railvib_ros.step_record import decode_records
 
@@ -47,8 +45,7 @@ class ClockReader:
 
 
 # the last stream samples are the rail reconstruction's look-ahead: no step ends there
-LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
-LAST = 1500 - LOOKAHEAD  # steps of a 1.5 s stream
+LAST = 1500  # steps of a 1.5 s stream (its end flushed)
 
 
 def _no_tracebacks(runner) -> None:
@@ -133,7 +130,7 @@ def test_a_sim_time_node_follows_the_published_clock(graph_runner, probe):
     graph_runner.start(TRACK, parameters={'duration_s': 2.0, 'rate_scale': 0.5})
     probe.wait_until(lambda: len(probe.steps) >= 200, timeout_s=30.0)
     seen = []
-    while len(probe.steps) < 2000 - LOOKAHEAD:
+    while len(probe.steps) < 2000:
         now_ns = node.get_clock().now().nanoseconds
         latest_ns = STEP_NS * len(probe.steps)
         seen.append((now_ns, latest_ns))
@@ -154,7 +151,7 @@ def test_a_sim_time_node_follows_the_published_clock(graph_runner, probe):
     # the stream is over: lock-step stops, and so does the node's time, at the last step
     probe.wait(0.5)
     final = node.get_clock().now().nanoseconds
-    assert (1990 - LOOKAHEAD) * STEP_NS <= final <= (2000 - LOOKAHEAD) * STEP_NS
+    assert 1990 * STEP_NS <= final <= 2000 * STEP_NS
     probe.wait(0.5)
     assert node.get_clock().now().nanoseconds == final
     assert graph_runner.stop() == {TRACK: 0, SIM: 0}

@@ -19,14 +19,11 @@ from railvib_ros import graph
 from railvib_ros.analysis.bag import read_step_records
 from railvib_ros.cli import analyze, bag_repair
 from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner, wait_until
-from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.reconstruction import kernel
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
-LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
 START_RUNS = 10  # per start order
 STREAM_S, RATE_HZ, CHUNK = 0.3, 1000, 10  # the default preset's rate, nodes.yaml's chunk
-STEPS = int(STREAM_S * RATE_HZ) - LOOKAHEAD  # the last samples are look-ahead only
+STEPS = int(STREAM_S * RATE_HZ)  # every sample a step: the stream's end is flushed
 
 
 def _first_stream_sample(bag: Path) -> list[int]:

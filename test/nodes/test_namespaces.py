@@ -8,11 +8,8 @@ import numpy as np
 
 from railvib_ros import graph
 from railvib_ros.analysis.bag import read_step_records
-from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.reconstruction import kernel
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
-LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
 SAMPLES = 1000  # 1 s of the default 1 kHz stream
 
 
@@ -28,7 +25,7 @@ def test_two_vehicles_in_two_namespaces_do_not_cross_talk(graph_runner, probe, t
                    TRACK: {'duration_s': SAMPLES / 1000, 'rate_scale': 2.0}})
     starts_m = {'car1': 0.0, 'car2': -spacing_m}
     steps = {car: f'/train/{car}{graph.STEP_TOPIC}' for car in starts_m}
-    probe.wait_until(lambda: all(recorded_counts(bag).get(topic, 0) >= SAMPLES - LOOKAHEAD
+    probe.wait_until(lambda: all(recorded_counts(bag).get(topic, 0) >= SAMPLES
                                  for topic in steps.values()), timeout_s=60.0)
     codes = graph_runner.stop()
     assert set(codes.values()) == {0} and len(codes) == 5, codes
@@ -36,7 +33,7 @@ def test_two_vehicles_in_two_namespaces_do_not_cross_talk(graph_runner, probe, t
     for car, start_m in starts_m.items():
         records = read_step_records(bag, topic=steps[car])
         assert np.unique(records.run_id).size == 1  # one simulator on the topic
-        np.testing.assert_array_equal(records.step_index, np.arange(1, SAMPLES - LOOKAHEAD + 1))
+        np.testing.assert_array_equal(records.step_index, np.arange(1, SAMPLES + 1))
         # each car on its own stretch of the one rail: the generator's, not the other car's
         expected = offline(sample_count=SAMPLES, start_m=start_m)
         np.testing.assert_allclose(records.hub_acceleration_m_per_s2,

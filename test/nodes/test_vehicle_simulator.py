@@ -45,11 +45,12 @@ def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline, s
                                         'track_support': support})
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'duration_s': 2.0, 'rate_scale': 2.0, 'seed': 11})
-    probe.wait_until(lambda: len(probe.steps) >= 2000 - LOOKAHEAD, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 2000, timeout_s=30.0)
     probe.wait(0.3)
     records = decode_records(probe.records())
-    assert len(records.step_index) == 2000 - LOOKAHEAD
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 2001 - LOOKAHEAD))
+    # the stream's end is flushed: N samples, N steps
+    assert len(records.step_index) == 2000
+    np.testing.assert_array_equal(records.step_index, np.arange(1, 2001))
     reference = offline(sample_count=2000, seed=11, scheme=scheme, track_support=support)
     np.testing.assert_allclose(records.hub_acceleration_m_per_s2,
                                reference.hub_acceleration_m_per_s2, rtol=0, atol=1e-9)
@@ -68,7 +69,7 @@ def test_lockstep_as_fast_as_it_goes_never_drops_and_equals_the_offline_core(
     graph_runner.start_run(graph.full_run(bag_path=str(bag)), overrides={
         SIM: {'pacing': 'lockstep', 'publish_per_wheel': False},
         TRACK: {'duration_s': samples / 1000, 'rate_scale': 0.0, 'seed': 5}})
-    steps = samples - LOOKAHEAD
+    steps = samples
     probe.wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= steps,
                      timeout_s=120.0)
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= steps,
@@ -95,7 +96,7 @@ def test_lockstep_with_every_output_recorded_loses_no_per_wheel_message(
         graph.RECORDER_NODE: {'record_typed_topics': True},
         SIM: {'pacing': 'lockstep', 'stamp_source': 'simulation'},
         TRACK: {'duration_s': samples / 1000, 'rate_scale': 0.0}})
-    steps = samples - LOOKAHEAD
+    steps = samples
     probe.wait_until(lambda: min(recorded_counts(bag).get(topic, 0) for topic in
                                  (graph.STEP_TOPIC, *graph.TYPED_TOPICS)) >= steps,
                      timeout_s=180.0)
@@ -143,7 +144,7 @@ def test_lockstep_waits_for_a_recorder_behind_on_a_per_wheel_topic(graph_runner,
     held = probe.statuses[-1]['steps']
     assert OUTPUT_WINDOW_STEPS <= held <= 1 + OUTPUT_WINDOW_STEPS + 20, held  # 20-step batches
     received_ns[0] = 5_000_000_000
-    probe.wait_until(lambda: len(probe.steps) >= 5000 - LOOKAHEAD, timeout_s=60.0)
+    probe.wait_until(lambda: len(probe.steps) >= 5000, timeout_s=60.0)
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     _no_tracebacks(graph_runner)
 
@@ -156,7 +157,7 @@ def test_the_batched_topic_carries_the_same_records(graph_runner, probe, tmp_pat
         graph.RECORDER_NODE: {'topics': [graph.relative(t) for t in topics]},
         SIM: {'pacing': 'lockstep', 'batch_steps': 64},
         TRACK: {'duration_s': 2.0, 'rate_scale': 0.0}})
-    steps = 2000 - LOOKAHEAD
+    steps = 2000
     probe.wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= steps,
                      timeout_s=60.0)
     probe.wait(1.0)  # the last, partial batch goes out when the simulator waits for input
@@ -176,11 +177,11 @@ def test_lockstep_with_input_at_the_substep_rate(graph_runner, probe, offline):
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'track_preset': 'paper_condition_1',
                                           'chunk_samples': 100, 'duration_s': 0.5})
-    probe.wait_until(lambda: len(probe.steps) >= 499, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 500, timeout_s=30.0)
     probe.wait(0.3)
     records = decode_records(probe.records())
-    # 10 samples per step: the 7-sample look-ahead holds back the last step
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 500))
+    # 10 samples per step, the stream's end flushed: every step
+    np.testing.assert_array_equal(records.step_index, np.arange(1, 501))
     reference = offline(sample_count=5000, track_preset='paper_condition_1', substeps=10,
                         chunk_samples=100)
     scale = np.abs(reference.hub_acceleration_m_per_s2).max()
@@ -208,13 +209,13 @@ def test_typed_topics_are_published_while_subscribed_with_every_step_from_then(
         AccelStamped, graph.hub_acceleration_topic(wheel),
         lambda m: received.append((m.header.stamp.sec * 1000 + m.header.stamp.nanosec
                                    // 1_000_000, m.accel.linear.z)), STREAM_QOS)
-    probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 3000, timeout_s=30.0)
     probe.wait(0.5)
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     steps, values = np.array(received).T
     # it joined mid-run and got every step from its first on, each with the record's value
     assert 1000 < steps[0] < 2900, steps[0]
-    np.testing.assert_array_equal(steps, np.arange(steps[0], 3001 - LOOKAHEAD))
+    np.testing.assert_array_equal(steps, np.arange(steps[0], 3001))
     records = decode_records(probe.records())
     np.testing.assert_array_equal(
         values, records.hub_acceleration_m_per_s2[steps.astype(int) - 1, 2])
@@ -258,7 +259,7 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
     assert request.type == ParameterType.PARAMETER_STRING
     result = probe.set_parameter(SIM, STIFFNESS, request)
     assert result.successful, result.reason
-    probe.wait_until(lambda: len(probe.steps) >= 3000 - LOOKAHEAD, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 3000, timeout_s=30.0)
     records = decode_records(probe.records())
     # the change ramps over stiffness_ramp_s (nodes.yaml) in stages, from 1e8 to 2e8
     changed = np.flatnonzero(records.stiffness_n_per_m != 1.0e8)
@@ -377,10 +378,10 @@ def test_generator_killed_and_restarted_begins_a_new_segment(graph_runner, probe
     assert track.process.wait(timeout=10) == -signal.SIGKILL
     code, _ = graph_runner.restart(TRACK, parameters={'duration_s': 1.0, 'rate_scale': 2.0})
     assert code == -signal.SIGKILL
-    # the new stream's 1 000 samples, all but the look-ahead stepped
+    # the new stream's 1 000 samples, all stepped (its end is flushed)
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['segments'] == 2
                      and probe.statuses[-1]['queued_samples'] == 0
-                     and probe.statuses[-1]['steps'] >= 1500 + 1000 - LOOKAHEAD,
+                     and probe.statuses[-1]['steps'] >= 1500 + 1000,
                      timeout_s=30.0)
     probe.wait(1.0)
     records = decode_records(probe.records())
@@ -409,20 +410,20 @@ def test_starvation(graph_runner, probe):
     assert probe.statuses[-1]['steps'] == 0 and not probe.steps
     probe.wait_connected()
     graph_runner.start(TRACK, parameters={'duration_s': 0.5})
-    probe.wait_until(lambda: len(probe.steps) >= 500 - LOOKAHEAD, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 500, timeout_s=30.0)
     probe.wait_until(lambda: probe.statuses[-1]['waiting_for_input'], timeout_s=10.0)
     probe.wait(1.0)
-    assert len(probe.steps) == 500 - LOOKAHEAD and probe.statuses[-1]['starvations'] == 0
+    assert len(probe.steps) == 500 and probe.statuses[-1]['starvations'] == 0
     code, _ = graph_runner.restart(TRACK, parameters={'duration_s': 0.5})  # a new generator
     assert code == 0
-    probe.wait_until(lambda: len(probe.steps) >= 1000 - LOOKAHEAD, timeout_s=30.0)
+    probe.wait_until(lambda: len(probe.steps) >= 1000, timeout_s=30.0)
     probe.wait_until(lambda: probe.statuses[-1]['starvations'] == 1, timeout_s=10.0)
     status = probe.statuses[-1]
     assert status['starved_s'] > 1.0 and status['chunks']['restart'] == 1
     records = decode_records(probe.records())
-    np.testing.assert_array_equal(records.step_index, np.arange(1, 1001 - LOOKAHEAD))
+    np.testing.assert_array_equal(records.step_index, np.arange(1, 1001))
     # the step ending at the first sample after the wait is flagged
-    assert records.starved.tolist() == [False] * 500 + [True] + [False] * (499 - LOOKAHEAD)
+    assert records.starved.tolist() == [False] * 500 + [True] + [False] * 499
     assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     _no_tracebacks(graph_runner)
@@ -439,7 +440,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     # the recorder must be connected to every output before the first step: the handshake
     graph_runner.start(TRACK, parameters={'duration_s': 3.0, 'wait_for_nodes': [
         SIM, graph.RECORDER_NODE, CLIENT_NODE]})
-    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000 - LOOKAHEAD
+    probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000
                      and probe.statuses[-1]['waiting_for_input'], timeout_s=60.0)
     # a publisher that exits drops what its readers have not acknowledged yet: on a loaded
     # host the recorder may lag by seconds, so let it drain before the graph stops (the probe
@@ -458,7 +459,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
                 stamps[connection.topic].append(stamp.sec * 10 ** 9 + stamp.nanosec)
     steps = counts[graph.STEP_TOPIC]
     assert counts[graph.IRREGULARITY_TOPIC] == 300  # 3 s of 10-sample chunks
-    assert steps == 3000 - LOOKAHEAD  # the 3 s of stream; then the model waits for more
+    assert steps == 3000  # the 3 s of stream, its end flushed; then the model waits for more
     for topic in graph.TYPED_TOPICS:
         # every step from the first; SIGINT may cut the last step's publications short
         assert 0 <= steps - counts[topic] <= 1, topic
@@ -506,7 +507,7 @@ def test_a_recorded_step_costs_under_400_bytes_and_the_bag_describes_it(
                                         'wait_for_nodes': [graph.RECORDER_NODE]})
     graph_runner.start(TRACK, parameters={'duration_s': 4.0, 'rate_scale': 4.0,
                                           'wait_for_nodes': [SIM, graph.RECORDER_NODE]})
-    steps = 4000 - LOOKAHEAD
+    steps = 4000
     probe.wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= steps,
                      timeout_s=60.0)
     assert graph_runner.stop() == {graph.RECORDER_NODE: 0, SIM: 0, TRACK: 0}
