@@ -21,7 +21,10 @@ setup(
     maintainer_email='railvib@example.com',
     description='Elastic-wheel railway vehicle vibration: 25-DOF model, ROS 2 nodes, analysis.',
     license='Apache-2.0',
-    extras_require={'test': ['pytest']},
+    # optional: the design study's Dask engine (--engine processes runs without it) and long
+    # rail profiles by a non-uniform FFT (the phasor table without it)
+    extras_require={'test': ['pytest'], 'dask': ['dask[distributed]', 'bokeh'],
+                    'nufft': ['finufft']},
     entry_points={
         'console_scripts': [
             'railvib = railvib_ros.cli.main:main',

@@ -17,6 +17,9 @@ Cases (``--cases``, comma-separated):
   20), per-wheel topics published (to their subscribers), recorder on the default topics;
   ``ls<R>-typed``: the recorder on all 17 outputs too. Reports model seconds per wall second
   and whether the bag has every step.
+- ``-steps`` after either (``ls0-steps``): the recorder takes every step message
+  (``step_records_from: step``) and the simulator publishes no batches (``batch_steps: 0``),
+  the path before the recorder took the step records in batches (the default).
 
 Measured per case: step rate (step-index span / receive-time span of the fed steps in the bag),
 the simulator's counters from its final status (logged at exit), CPU % of each process from
@@ -130,6 +133,9 @@ class Case:
     rate_scale: float
     track_s: float
     record_typed: bool
+    per_step_records: bool
+    """The recorder takes the step topic's own messages and the simulator publishes no batches
+    (``-steps``: the path before the recorder took the batches)."""
 
     @property
     def samples(self) -> int:
@@ -209,10 +215,12 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
             start_parameter_services=False))
         probe.start()
         procs = {graph.RECORDER_NODE: runner.start(graph.RECORDER_NODE, parameters={
-            'bag_path': str(bag), 'record_typed_topics': case.record_typed})}
+            'bag_path': str(bag), 'record_typed_topics': case.record_typed,
+            'step_records_from': 'step' if case.per_step_records else 'step_batch'})}
         full_run = graph.full_run_parameters()
         procs[graph.SIMULATOR_NODE] = runner.start(graph.SIMULATOR_NODE, parameters={
-            'pacing': case.pacing, 'publish_per_wheel': True, **full_run[graph.SIMULATOR_NODE]})
+            'pacing': case.pacing, 'publish_per_wheel': True, **full_run[graph.SIMULATOR_NODE],
+            **({'batch_steps': 0} if case.per_step_records else {})})
         procs[graph.TRACK_NODE] = runner.start(graph.TRACK_NODE, parameters={
             'duration_s': case.track_s, 'rate_scale': case.rate_scale,
             **full_run[graph.TRACK_NODE]})
@@ -295,16 +303,18 @@ def analyse_bag(data: dict[str, Any], case: Case, status: dict[str, Any]) -> dic
 
 
 def parse_case(name: str, seconds: float, lockstep_track_s: float) -> Case:
-    """``rt`` | ``rt-typed`` | ``ls<rate_scale>`` → :class:`Case`."""
-    if name in ('rt', 'rt-typed'):
-        return Case(name=name, pacing='realtime', rate_scale=1.0, track_s=seconds,
-                    record_typed=name == 'rt-typed')
-    if name.startswith('ls'):
-        scale = name[2:].removesuffix('-typed')
-        return Case(name=name, pacing='lockstep', rate_scale=float(scale),
-                    track_s=lockstep_track_s, record_typed=name.endswith('-typed'))
-    raise argparse.ArgumentTypeError(f'unknown case {name!r} (rt, rt-typed, ls<rate_scale>, '
-                                     'ls<rate_scale>-typed)')
+    """``rt`` | ``ls<rate_scale>``, each optionally with ``-typed`` and/or ``-steps`` →
+    :class:`Case`."""
+    base, *suffixes = name.split('-')
+    flags = {'record_typed': 'typed' in suffixes, 'per_step_records': 'steps' in suffixes}
+    known = set(suffixes) <= {'typed', 'steps'}
+    if known and base == 'rt':
+        return Case(name=name, pacing='realtime', rate_scale=1.0, track_s=seconds, **flags)
+    if known and base.startswith('ls'):
+        return Case(name=name, pacing='lockstep', rate_scale=float(base[2:]),
+                    track_s=lockstep_track_s, **flags)
+    raise argparse.ArgumentTypeError(f'unknown case {name!r} (rt or ls<rate_scale>, with '
+                                     '-typed and/or -steps)')
 
 
 def format_row(result: dict[str, Any], case: Case) -> list[str]:

@@ -8,6 +8,9 @@ bag_recorder:
       - railvib/vehicle/step_layout  # the step record's field names (latched): self-describing
       - railvib/track/irregularity
     record_typed_topics: false    # also the 16 per-wheel AccelStamped/WrenchStamped topics
+    step_records_from: step_batch # a step topic's records from the simulator's batches beside
+                                  # it (batch_steps), one per message as on the step topic: the
+                                  # same bag from 1/batch_steps of the messages | step
     storage: mcap                 # mcap or sqlite3
     qos_depth: 5000               # subscription history depth (messages), as the publishers
     executor: events              # events (EventsExecutor) or single (SingleThreadedExecutor)
@@ -49,8 +52,9 @@ vehicle_simulator:
     rail_reconstruction: ''       # '' = vehicle.yaml's | quintic_spline | linear
     publish_per_wheel: true       # the 16 typed AccelStamped/WrenchStamped topics, each only
                                   # while it has a subscriber (looked at every 100 steps)
-    batch_steps: 0                # > 0: also the step records in batches of this many on
-                                  # railvib/vehicle/step_batch (high-rate consumers); 0 = not
+    batch_steps: 100              # > 0: also the step records in batches of this many on
+                                  # railvib/vehicle/step_batch (the recorder takes them from
+                                  # there; high-rate consumers); 0 = not
     publish_clock: false          # publish the step times (as stamped) on /clock
     stamp_source: ros_clock       # header stamps: ros_clock = node clock at the first step
                                   # + simulation time (lines up with other sensors and the

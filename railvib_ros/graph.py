@@ -24,7 +24,8 @@ __all__ = ['ABSOLUTE_TOPICS', 'ACCEL_STAMPED', 'CLOCK', 'CLOCK_TOPIC', 'contact_
            'launch_arguments', 'launch_defaults', 'LAUNCH_FILE', 'LAUNCH_SCHEMA', 'LaunchedNode',
            'NODES', 'NodeSpec', 'PARAMETERS_FILE', 'parameters_file', 'PROGRESS_TOPIC',
            'READY_TOPIC', 'RECORDER_NODE', 'relative', 'root_name', 'SIMULATOR_NODE',
-           'STATUS_TOPIC', 'STEP_BATCH_TOPIC', 'STEP_LAYOUT_TOPIC', 'STEP_TOPIC', 'STRING',
+           'STATUS_TOPIC', 'STEP_BATCH_TOPIC', 'step_batch_topic', 'STEP_LAYOUT_TOPIC',
+           'STEP_TOPIC', 'STRING',
            'topic_type', 'TOPIC_TYPES', 'TRACK_NODE', 'TYPED_TOPICS', 'WHEELS', 'WRENCH_STAMPED']
 
 PARAMETERS_FILE = 'nodes.yaml'
@@ -127,6 +128,18 @@ def relative(topic: str) -> str:
     namespace (``-r __ns:=/car2``) or a remap moves it; in the root namespace it resolves to
     ``topic`` itself."""
     return topic if topic in ABSOLUTE_TOPICS else topic.lstrip('/')
+
+
+def step_batch_topic(step_topic: str) -> str:
+    """The step-batch topic beside a step topic named in any of the ways :func:`root_name`
+    takes (``/car2/railvib/vehicle/step`` → ``/car2/railvib/vehicle/step_batch``).
+
+    Raises:
+        ValueError: if ``step_topic`` is not a step topic.
+    """
+    if root_name(step_topic) != STEP_TOPIC:
+        raise ValueError(f'{step_topic!r} is not a step topic')
+    return step_topic + STEP_BATCH_TOPIC.removeprefix(STEP_TOPIC)
 
 
 def root_name(name: str) -> str | None:

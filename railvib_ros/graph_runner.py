@@ -32,7 +32,8 @@ if TYPE_CHECKING:  # rclpy is imported where it is used: the module loads withou
     from rclpy.node import Node
     from rclpy.publisher import Publisher
 
-__all__ = ['allocate_domain_id', 'CLIENT_NODE', 'DOMAIN_ID_MAX', 'DOMAIN_ID_MIN', 'DomainLease',
+__all__ = ['allocate_domain_id', 'CLIENT_NODE', 'DOMAIN_ID_MAX', 'DOMAIN_ID_MIN',
+           'DOMAIN_REUSE_S', 'DomainLease',
            'graph_environment', 'GraphRunner', 'LOCK_DIR', 'NodeProcess', 'resolve_command',
            'set_parameters', 'Spinner', 'STOP_SIGNALS', 'STOP_TIMEOUT_S', 'wait_for_node',
            'wait_for_subscribers', 'wait_until']
@@ -43,6 +44,10 @@ DOMAIN_ID_MAX = 101
 ephemeral port range on Linux."""
 
 LOCK_DIR = Path(tempfile.gettempdir()) / 'railvib_ros_domains'
+DOMAIN_REUSE_S = 30.0
+"""A released domain id is leased again only after this long (s): a process killed in it stays
+in the others' graph views until its DDS participant's lease runs out (Fast DDS: 20 s), and a
+next run there would see it as a node that does not match."""
 CLIENT_NODE = 'railvib_test_client'
 """Name of a test's own rclpy node on the graph: a generator started with ``wait_for_nodes``
 naming it waits for it (give the node a :class:`railvib_ros.nodes.readiness.ReadinessReporter`)."""
@@ -58,14 +63,19 @@ class DomainLease:
     lock_file: IO[bytes]
 
     def release(self) -> None:
-        """Give the domain id back (idempotent)."""
+        """Give the domain id back (idempotent); the file's content marks when."""
         if not self.lock_file.closed:
+            os.ftruncate(self.lock_file.fileno(), 0)
+            self.lock_file.write(f'released {time.time():.3f}\n'.encode())
+            self.lock_file.flush()
             fcntl.flock(self.lock_file, fcntl.LOCK_UN)
             self.lock_file.close()
 
 
-def allocate_domain_id(*, first: int | None = None) -> DomainLease:
-    """Lease a free domain id, trying ``first`` (default: from the pid) and then upwards, cyclic.
+def allocate_domain_id(*, first: int | None = None,
+                       reuse_after_s: float = DOMAIN_REUSE_S) -> DomainLease:
+    """Lease a free domain id, trying ``first`` (default: from the pid) and then upwards, cyclic;
+    one released less than ``reuse_after_s`` ago only if no other is free.
 
     Raises:
         RuntimeError: if all ids in ``DOMAIN_ID_MIN … DOMAIN_ID_MAX`` are leased.
@@ -73,16 +83,40 @@ def allocate_domain_id(*, first: int | None = None) -> DomainLease:
     LOCK_DIR.mkdir(parents=True, exist_ok=True)
     span = DOMAIN_ID_MAX - DOMAIN_ID_MIN + 1
     start = (os.getpid() if first is None else first - DOMAIN_ID_MIN) % span
+    recent: list[tuple[float, int]] = []  # (released at, id) of the free but recent ones
     for offset in range(span):
         domain_id = DOMAIN_ID_MIN + (start + offset) % span
-        lock_file = (LOCK_DIR / f'{domain_id}.lock').open('ab')
-        try:
-            fcntl.flock(lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock_file.close()
+        lease = _try_lease(domain_id)
+        if lease is None:
             continue
-        return DomainLease(domain_id=domain_id, lock_file=lock_file)
+        released_at = _released_at(lease)
+        if time.time() - released_at >= reuse_after_s:
+            return lease
+        lease.lock_file.close()  # closing drops the lock
+        recent.append((released_at, domain_id))
+    for _, domain_id in sorted(recent):  # the longest released first
+        if (lease := _try_lease(domain_id)) is not None:
+            return lease
     raise RuntimeError(f'all ROS domain ids {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX} are in use')
+
+
+def _try_lease(domain_id: int) -> DomainLease | None:
+    lock_file = (LOCK_DIR / f'{domain_id}.lock').open('ab')
+    try:
+        fcntl.flock(lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock_file.close()
+        return None
+    return DomainLease(domain_id=domain_id, lock_file=lock_file)
+
+
+def _released_at(lease: DomainLease) -> float:
+    # 'released <time>' (DomainLease.release); never released (or unreadable): long ago
+    text = (LOCK_DIR / f'{lease.domain_id}.lock').read_text(errors='replace').split()
+    try:
+        return float(text[1]) if text[:1] == ['released'] else 0.0
+    except (IndexError, ValueError):
+        return 0.0
 
 
 def graph_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:

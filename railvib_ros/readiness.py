@@ -69,30 +69,33 @@ def matched_peers(matched_count: int, known_peers: Iterable[str]) -> tuple[str, 
     return peers if matched_count >= len(peers) else ()
 
 
-def missing_links(*, streamer: str, stream_topic: str, stream_matched: Iterable[str],
+def missing_links(*, streamer: str, streams: Mapping[str, Iterable[str]],
                   waited_for: Iterable[str], reports: Mapping[str, ReadyReport],
                   subscribers: Mapping[str, Iterable[str]]) -> list[str]:
     """Why the stream cannot start yet; empty when every waited-for node is ready.
 
     Args:
         streamer: fully qualified name of the streaming node.
-        stream_topic: the topic it streams on.
-        stream_matched: nodes its publisher is matched with (:func:`matched_peers`).
+        streams: the topics it streams on, each with the nodes its publisher is matched with
+            (:func:`matched_peers`); a waited-for node that subscribes to one must be matched
+            on it both ways.
         waited_for: fully qualified names of the nodes to wait for.
         reports: the latest report of every node, by name.
         subscribers: per topic, the nodes subscribed to it (the streamer's graph view).
     """
     waited = sorted(set(waited_for))
-    matched = set(stream_matched)
+    matched = {topic: set(nodes) for topic, nodes in streams.items()}
     missing = []
     for node in waited:
         report = reports.get(node)
         if report is None:
             missing.append(f'{node}: no ready report (not started?)')
             continue
-        if stream_topic in report.subscribed and (
-                node not in matched or streamer not in report.subscribed[stream_topic]):
-            missing.append(f'{node}: {stream_topic} not matched both ways')
+        for stream_topic, stream_matched in matched.items():
+            if stream_topic in report.subscribed and (
+                    node not in stream_matched
+                    or streamer not in report.subscribed[stream_topic]):
+                missing.append(f'{node}: {stream_topic} not matched both ways')
         for topic, peers in report.publishing.items():
             for reader in waited:
                 if reader == node or reader not in set(subscribers.get(topic, ())):

@@ -36,6 +36,7 @@ Continuity (what the simulator does with each chunk, :class:`Verdict`):
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -51,6 +52,7 @@ BRIDGE_CONTEXT = 4
 _SPACING_TOLERANCE = 0.01        # relative: a speed the vehicle can change to within a chunk
 _POSITION_TOLERANCE = 0.5       # of a sample spacing: what "follows" means for positions
 _RATE_TOLERANCE = 1e-6          # relative
+_COUNTING = np.arange(2 ** 16, dtype=float)  # 0, 1, 2, …: a chunk's index offsets
 
 
 def chunk_layout(sample_count: int, *, stream_id: str = '', rate_hz: float = 0.0,
@@ -75,8 +77,10 @@ def encode_chunk(first_index: int, positions_m: np.ndarray, left_m: np.ndarray,
     return np.column_stack([indices, positions_m, left_m, right_m]).ravel()
 
 
+@functools.lru_cache(maxsize=64)
 def _header(label: str) -> dict[str, str] | None:
-    """The ``key=value`` fields of a samples label, or ``None`` if it is not one."""
+    """The ``key=value`` fields of a samples label, or ``None`` if it is not one (a stream's
+    chunks share their label: parsed once; the dict is not to be changed)."""
     name, *fields = label.split(';')
     if name != SAMPLES_LABEL:
         return None
@@ -181,7 +185,7 @@ class StreamMonitor:
         if count < 1 or data.size != count * FIELD_COUNT:
             return CheckedChunk(Verdict.MALFORMED, None,
                                 reason=f'{data.size} values for {count} samples')
-        if not np.all(np.isfinite(data)):
+        if not np.isfinite(data).all():
             return CheckedChunk(Verdict.NON_FINITE, None, reason='NaN or infinite value')
         rate = header.get('rate_hz')
         if self._rate_hz and rate is not None:
@@ -194,9 +198,11 @@ class StreamMonitor:
                                     reason=f'stream at {stated:g} Hz, simulator integrates '
                                     f'{self._rate_hz:g} Hz samples')
         rows = data.reshape(count, FIELD_COUNT)
-        indices = rows[:, 0]
-        if (np.any(indices != np.round(indices)) or np.any(np.diff(indices) != 1.0)
-                or np.any(np.diff(rows[:, 1]) <= 0.0)):
+        indices, positions = rows[:, 0], rows[:, 1]
+        # (ndarray methods: 1 kHz of 10-sample chunks, where numpy's wrappers cost the most)
+        counting = _COUNTING[:count] if count <= _COUNTING.size else np.arange(float(count))
+        if (not float(indices[0]).is_integer() or (indices != indices[0] + counting).any()
+                or (positions[1:] <= positions[:-1]).any()):
             return CheckedChunk(Verdict.MALFORMED, None,
                                 reason='indices not consecutive or positions not increasing')
         chunk = _Chunk(header.get('stream', ''), int(indices[0]), rows[:, 1:].copy())
@@ -281,8 +287,9 @@ class StreamMonitor:
                 chunk.first - self._next_index + 1)
         self._next_index = chunk.first + len(rows)
         self._last = rows[-1].copy()
-        self._tail = np.vstack([self._tail, rows])[-BRIDGE_CONTEXT:] if (
-            self._tail is not None) else rows[-BRIDGE_CONTEXT:].copy()
+        short = self._tail is not None and len(rows) < BRIDGE_CONTEXT
+        self._tail = (np.vstack([self._tail, rows])[-BRIDGE_CONTEXT:] if short
+                      else rows[-BRIDGE_CONTEXT:].copy())
 
     def _bridge(self, after: np.ndarray, missing: int) -> np.ndarray:
         """``missing`` (> 0) samples between the last ones and the rows ``after`` the gap:
@@ -304,4 +311,7 @@ class StreamMonitor:
 
     @staticmethod
     def _flagged(rows: np.ndarray, flag: float) -> np.ndarray:
-        return np.hstack([rows, np.full((len(rows), 1), flag)])
+        flagged = np.empty((len(rows), rows.shape[1] + 1))
+        flagged[:, :-1] = rows
+        flagged[:, -1] = flag
+        return flagged

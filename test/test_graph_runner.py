@@ -30,10 +30,20 @@ def test_released_domain_can_be_leased_again() -> None:
     blocked = allocate_domain_id(first=taken)
     assert blocked.domain_id != taken
     lease.release()
-    again = allocate_domain_id(first=taken)
+    again = allocate_domain_id(first=taken, reuse_after_s=0.0)
     assert again.domain_id == taken
     for held in (blocked, again):
         held.release()
+
+
+def test_a_just_released_domain_is_leased_last() -> None:
+    # a node killed there may still be in the graph (its DDS lease): the next run goes elsewhere
+    lease = allocate_domain_id(first=DOMAIN_ID_MIN + 50)
+    taken = lease.domain_id
+    lease.release()
+    other = allocate_domain_id(first=taken)
+    assert other.domain_id != taken
+    other.release()
 
 
 def test_environment_isolates_discovery() -> None:

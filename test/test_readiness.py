@@ -21,7 +21,7 @@ READY = {
 
 
 def _missing(reports, stream_matched=(SIM, REC), subscribers=None):
-    return missing_links(streamer=GEN, stream_topic=STREAM, stream_matched=stream_matched,
+    return missing_links(streamer=GEN, streams={STREAM: stream_matched},
                          waited_for=[SIM, REC], reports=reports,
                          subscribers=subscribers or {STEP: [REC]})
 
@@ -54,7 +54,7 @@ def test_a_node_off_the_stream_needs_only_its_own_links():
     probe = '/railvib_test_client'
     reports = {SIM: _report(SIM, {STREAM: (GEN,)}, {STEP: (probe,)}),
                probe: _report(probe, {STEP: (SIM,)})}
-    assert missing_links(streamer=GEN, stream_topic=STREAM, stream_matched=(SIM,),
+    assert missing_links(streamer=GEN, streams={STREAM: (SIM,)},
                          waited_for=[SIM, probe], reports=reports,
                          subscribers={STEP: [probe]}) == []
 

@@ -222,13 +222,14 @@ def test_every_dump_re_used_as_params_file_starts_the_node_with_the_same_values(
     assert codes == [0, 0, 0], [process.stderr.read().decode()[-2000:] for process in processes]
 
 
-def test_ros2_launch_of_two_vehicles_in_a_namespace(ros2_tools, installed_env, run_command,
-                                                    tmp_path):
+def test_ros2_launch_of_two_vehicles_in_a_namespace_on_sim_time(ros2_tools, installed_env,
+                                                                run_command, tmp_path):
+    # every node on /clock, published by car 1
     topics = {f'/lt/car{k}{graph.STEP_TOPIC}': 500 for k in (1, 2)}
     lease = allocate_domain_id()
     try:
         run = _launch(ros2_tools, installed_env, lease.domain_id, tmp_path, 'namespace:=lt',
-                      'vehicles:=2')
+                      'vehicles:=2', 'use_sim_time:=true')
         try:
             _wait_recorded(run, topics)
         finally:

@@ -118,11 +118,16 @@ class TrackFollower:
             self._starting = False
             self._simulator.restart_on_rail(heights[0, 0])
         bridged: np.ndarray = np.any(rows[:, 3].reshape(-1, per_step) != 0.0, axis=1)
-        for index, step_heights in enumerate(heights):
-            self._flags.append((bool(bridged[index]), starved and index == 0))
-            result = self._simulator.push(step_heights)
-            if result is not None:
-                steps.append(self._followed(result, *self._flags.popleft()))
+        self._flags.extend((bool(flag), starved and index == 0)
+                           for index, flag in enumerate(bridged))
+        simulator = self._simulator
+        if len(heights) == 1:
+            result = simulator.push(heights[0])
+            results = [] if result is None else [result]
+        else:  # several steps as a whole: the same outputs, 4-6x faster (model/filterbank.py)
+            results = simulator.run(heights if per_step > 1 else heights[:, 0],
+                                    flush=False).steps(simulator.step_index)
+        steps += [self._followed(result, *self._flags.popleft()) for result in results]
         return steps
 
     def _fade(self, rows: np.ndarray, per_step: int) -> None:

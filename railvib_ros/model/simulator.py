@@ -153,6 +153,16 @@ class StepResult(ModelOutputs[float]):
 class RunResult(ModelOutputs[np.ndarray]):
     """Outputs of :meth:`VehicleSimulator.run`: one row per output step."""
 
+    def steps(self, last_step_index: int) -> list[StepResult]:
+        """The rows as step results (views), the last one step ``last_step_index``."""
+        first = last_step_index - len(self.time_s) + 1
+        return [StepResult(time_s=float(time_s), step_index=first + row,
+                           hub_acceleration_m_per_s2=self.hub_acceleration_m_per_s2[row],
+                           contact_force_n=self.contact_force_n[row],
+                           contact_lost=self.contact_lost[row],
+                           floor_acceleration_m_per_s2=self.floor_acceleration_m_per_s2[row])
+                for row, time_s in enumerate(self.time_s)]
+
 
 _OUTPUT_WIDTHS = {'time_s': (), 'hub_acceleration_m_per_s2': (WHEEL_COUNT,),
                   'contact_force_n': (WHEEL_COUNT,), 'contact_lost': (WHEEL_COUNT,),

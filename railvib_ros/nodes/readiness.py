@@ -8,7 +8,7 @@ reporter and be waited for like the graph's nodes.
 from __future__ import annotations
 
 import threading
-from typing import Iterable
+from typing import Any, Iterable, Sequence
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -88,17 +88,19 @@ class ReadinessReporter:
 
 
 class ReadinessGate:
-    """Collect the ready reports and say which of ``waited_for`` block ``publisher``'s stream.
+    """Collect the ready reports and say which of ``waited_for`` block the streams of
+    ``publishers``.
 
     Args:
         node: the streaming node.
-        publisher: its stream publisher.
+        publishers: its stream publishers (a waited-for node that subscribes to one must be
+            matched on it).
         waited_for: node names; relative ones are resolved in ``node``'s namespace.
     """
 
-    def __init__(self, node: Node, publisher, waited_for: Iterable[str]) -> None:
+    def __init__(self, node: Node, publishers: Sequence[Any], waited_for: Iterable[str]) -> None:
         self._node = node
-        self._publisher = publisher
+        self._publishers = tuple(publishers)
         self.waited_for = tuple(
             name if name.startswith('/') else endpoint_name(node.get_namespace(), name)
             for name in waited_for)
@@ -120,14 +122,16 @@ class ReadinessGate:
         """Reasons the stream must still wait (empty: every waited-for node is ready)."""
         if not self.waited_for:
             return []
-        node, topic = self._node, self._publisher.topic_name
+        node = self._node
         # a node that died since its report no longer matches the stream: missing_links sees it
         with self._lock:
             reports = dict(self._reports)
         topics = {t for report in reports.values() for t in report.publishing}
         return missing_links(
-            streamer=node.get_fully_qualified_name(), stream_topic=topic,
-            stream_matched=matched_peers(self._publisher.get_subscription_count(),
-                                         _peers(node.get_subscriptions_info_by_topic(topic))),
+            streamer=node.get_fully_qualified_name(),
+            streams={publisher.topic_name: matched_peers(
+                publisher.get_subscription_count(),
+                _peers(node.get_subscriptions_info_by_topic(publisher.topic_name)))
+                for publisher in self._publishers},
             waited_for=self.waited_for, reports=reports,
             subscribers={t: _peers(node.get_subscriptions_info_by_topic(t)) for t in topics})

@@ -14,11 +14,19 @@ the run id and step index of the last record received, and for every per-wheel t
 stamp of the last message: a lock-step simulator never gets more than ``OUTPUT_WINDOW_STEPS``
 ahead of it on any of them, so a slow recorder slows the run instead of losing messages.
 
+A step topic's records are taken from the simulator's batches beside it
+(``step_records_from: step_batch``, the default; the simulator's ``batch_steps``) and written
+one record per message, as the simulator publishes them on the step topic: the bag is the
+same, and the recorder takes 1 message where it took ``batch_steps`` (lock-step runs at many
+times real time would otherwise be the recorder's speed).
+
 Parameters (all read-only, from ``config/nodes.yaml`` section ``bag_recorder``):
     bag_path (string): bag directory to create; empty → ``rosbag2_<UTC time>`` in the cwd.
     topics (string[]): topics to record; every one a topic of railvib_ros.graph, relative (in the
         recorder's namespace, through remaps) or resolved (``/car2/railvib/vehicle/step``).
     record_typed_topics (bool): also record the 16 per-wheel typed topics.
+    step_records_from (string): ``step_batch`` (the records of a step topic from its batches)
+        or ``step`` (the step topic's own messages).
     storage (string): ``mcap`` or ``sqlite3``.
     qos_depth (int): subscription history depth (messages), 1 … 100000.
     executor (string): ``events`` (EventsExecutor) or ``single`` (SingleThreadedExecutor).
@@ -30,12 +38,14 @@ import time
 from pathlib import Path
 from typing import Any, Callable, cast
 
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import WriterError
 from rosbags.typesys import Stores, get_typestore
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 
 from railvib_ros import graph
 from railvib_ros.errors import ConfigError
@@ -48,9 +58,9 @@ from railvib_ros.nodes.parameters import (
 from railvib_ros.health import recorder_health
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessReporter
-from railvib_ros.nodes.serialized import header_stamp_ns
+from railvib_ros.nodes.serialized import header_stamp_ns, step_record_message
 from railvib_ros.recording import CrashSafeWriter, STORAGES
-from railvib_ros.step_record import run_and_step_of
+from railvib_ros.step_record import BATCH_LABEL, FIELD_COUNT, LAYOUT_LABEL, run_and_step_of
 
 __all__ = ['BagRecorder', 'DIAGNOSTICS_PERIOD_S', 'EXECUTORS', 'main', 'message_class', 'SPECS']
 
@@ -80,6 +90,11 @@ SPECS = (
                   'namespace, each is recorded under its resolved name'),
     ParameterSpec('record_typed_topics', bool,
                   'also record the 16 per-wheel AccelStamped/WrenchStamped topics'),
+    ParameterSpec('step_records_from', str, 'where a step topic\'s records come from: '
+                  'step_batch (the simulator\'s batches beside it, written one record per '
+                  'message: the same bag from a fraction of the messages; needs the simulator\'s '
+                  'batch_steps > 0) or step (every step message)',
+                  choices=('step_batch', 'step')),
     ParameterSpec('storage', str, 'bag storage', choices=tuple(STORAGES)),
     ParameterSpec('qos_depth', int, 'subscription history depth (messages)', low=1,
                   high=100000),
@@ -123,6 +138,7 @@ class BagRecorder(Node):
         path = Path(bag_path or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.gmtime()))
         self.bag_path = path
         self.unclocked_messages = 0
+        self.malformed_batches = 0
         try:
             self._writer = CrashSafeWriter(path, storage)
         except (WriterError, OSError) as exc:  # exists already, or cannot be created
@@ -138,12 +154,21 @@ class BagRecorder(Node):
         # reported from the step records' callback (no further timer: the events executor
         # has been seen to abort at shutdown with many short timers)
         self._progress_publisher = self.create_publisher(String, graph.PROGRESS_TOPIC, 10)
+        from_batches = values['step_records_from'] == 'step_batch'
+        self._unbatched: list[str] = []  # step topics recorded from their batches
         for topic in wanted:
             connection = self._writer.add_connection(topic, types[topic], typestore)
+            kind = graph.root_name(topic)
+            if kind == graph.STEP_TOPIC and from_batches:
+                self.create_subscription(classes[topic], graph.step_batch_topic(topic),
+                                         self._unbatching_callback(connection, topic=topic),
+                                         qos, raw=True)
+                self._unbatched.append(topic)
+                continue
             self.create_subscription(classes[topic], topic, self._writer_callback(
-                                         connection, topic=topic, kind=graph.root_name(topic)),
-                                     LATCHED_QOS if graph.root_name(topic) in graph.LATCHED_TOPICS
-                                     else qos, raw=True)
+                                         connection, topic=topic, kind=kind),
+                                     LATCHED_QOS if kind in graph.LATCHED_TOPICS else qos,
+                                     raw=True)
         # wall time, so that checkpoints go on with use_sim_time and no /clock
         self.create_timer(values['checkpoint_period_s'], self._writer.checkpoint,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -155,6 +180,7 @@ class BagRecorder(Node):
         self.get_logger().info(f'recording {len(wanted)} topics to {path} ({storage})')
 
     def _publish_diagnostics(self) -> None:
+        self._warn_if_no_batches()
         self._diagnostics.publish(recorder_health(
             self._writer.counts, self.unclocked_messages, self._reported_unclocked))
         self._reported_unclocked = self.unclocked_messages
@@ -168,21 +194,23 @@ class BagRecorder(Node):
             self._progress_publisher.publish(String(data=recorder_report(
                 self.get_fully_qualified_name(), self._last_steps, self._last_stamps)))
 
+    def _log_stamp_ns(self) -> int:
+        stamp_ns = self.get_clock().now().nanoseconds
+        if not stamp_ns:  # use_sim_time, and no /clock yet (wall time is never 0)
+            self.unclocked_messages += 1
+            throttled_warning(self, f'{self.unclocked_messages} message(s) stamped 0: '
+                              'use_sim_time is set and no /clock has arrived (start the '
+                              'simulator with publish_clock:=true)')
+        return stamp_ns
+
     def _writer_callback(self, connection: Any, *, topic: str,
                          kind: str | None) -> Callable[[bytes], None]:
-        write = self._writer.write
-        now = self.get_clock().now
+        write, log_stamp_ns = self._writer.write, self._log_stamp_ns
         last_steps, last_stamps = self._last_steps, self._last_stamps
         steps, stamped = kind == graph.STEP_TOPIC, kind in graph.TYPED_TOPICS
 
         def on_message(data: bytes) -> None:
-            stamp_ns = now().nanoseconds
-            if not stamp_ns:  # use_sim_time, and no /clock yet (wall time is never 0)
-                self.unclocked_messages += 1
-                throttled_warning(self, f'{self.unclocked_messages} message(s) stamped 0: '
-                                  'use_sim_time is set and no /clock has arrived (start the '
-                                  'simulator with publish_clock:=true)')
-            write(connection, stamp_ns, data)
+            write(connection, log_stamp_ns(), data)
             if steps:
                 last_steps[topic] = run_and_step_of(data)
                 self._report_progress()
@@ -192,6 +220,41 @@ class BagRecorder(Node):
 
         return on_message
 
+    def _unbatching_callback(self, connection: Any, *, topic: str) -> Callable[[bytes], None]:
+        # a batch of step records is written as the step topic's messages, one per record,
+        # each as the simulator publishes it on the step topic (logged at the batch's arrival)
+        write, log_stamp_ns = self._writer.write, self._log_stamp_ns
+        last_steps = self._last_steps
+        record_message, record = step_record_message()
+
+        def on_batch(data: bytes) -> None:
+            batch = deserialize_message(data, Float64MultiArray)
+            labels = [dim.label for dim in batch.layout.dim]
+            rows = np.frombuffer(batch.data, dtype=float)
+            if labels != [BATCH_LABEL, LAYOUT_LABEL] or not rows.size or rows.size % FIELD_COUNT:
+                self.malformed_batches += 1
+                throttled_warning(self, f'{self.malformed_batches} step batch(es) of another '
+                                  f'layout dropped (labels {labels}, {rows.size} values)')
+                return
+            stamp_ns = log_stamp_ns()
+            for row in rows.reshape(-1, FIELD_COUNT):
+                record[:] = row
+                write(connection, stamp_ns, record_message.serialized())
+            last_steps[topic] = run_and_step_of(data)
+            self._report_progress()
+
+        return on_batch
+
+    def _warn_if_no_batches(self) -> None:
+        # a simulator with batch_steps: 0 publishes no batches: its records would be lost
+        for step_topic in self._unbatched:
+            batch_topic = graph.step_batch_topic(step_topic)
+            if (self.count_publishers(step_topic) and not self.count_publishers(batch_topic)):
+                throttled_warning(self, f'{step_topic} is published but {batch_topic} is not, '
+                                  'and its records are taken from the batches: give the '
+                                  'simulator batch_steps > 0, or the recorder '
+                                  'step_records_from: step', period_s=10.0)
+
     def close(self) -> None:
         """Close the bag (index, ``metadata.yaml``) and log the per-topic counts."""
         self._writer.close()
@@ -200,6 +263,8 @@ class BagRecorder(Node):
         detail = ', '.join(f'{topic}={count}' for topic, count in counts.items())
         if self.unclocked_messages:
             detail += f'; {self.unclocked_messages} stamped 0 (no /clock)'
+        if self.malformed_batches:
+            detail += f'; {self.malformed_batches} step batch(es) of another layout dropped'
         log_at_exit(self, f'closed {self.bag_path}: {total} messages ({detail})')
 
 

@@ -14,13 +14,14 @@ values.
 """
 from __future__ import annotations
 
+import array
 import struct
 from typing import Any, Sequence
 
 import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 
-__all__ = ['header_stamp_ns', 'SerializedMessage', 'STAMP_FIELDS']
+__all__ = ['header_stamp_ns', 'SerializedMessage', 'STAMP_FIELDS', 'step_record_message']
 
 STAMP_FIELDS = ('header.stamp.sec', 'header.stamp.nanosec')
 
@@ -116,3 +117,19 @@ def header_stamp_ns(serialized: bytes) -> int:
     """The header stamp (ns) of a serialized message that begins with a std_msgs/Header."""
     sec, nanosec = struct.unpack_from('<iI' if serialized[1] else '>iI', serialized, 4)
     return sec * 1_000_000_000 + nanosec
+
+
+def step_record_message() -> tuple[SerializedMessage, np.ndarray]:
+    """The step topic's message (one record, layout :data:`railvib_ros.step_record.LAYOUT_LABEL`)
+    serialized once, and the writable view of its record: what is written to the view is in
+    :meth:`SerializedMessage.serialized`."""
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    from railvib_ros.step_record import FIELD_COUNT, LAYOUT_LABEL
+
+    message = Float64MultiArray()
+    message.layout.dim = [
+        MultiArrayDimension(label=LAYOUT_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)]
+    message.data = array.array('d', bytes(8 * FIELD_COUNT))
+    serialized = SerializedMessage(message, [])
+    return serialized, serialized.trailing_float64('data')

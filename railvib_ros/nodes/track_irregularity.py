@@ -140,7 +140,7 @@ class TrackIrregularityNode(Node):
                                if values['duration_s'] > 0 else None)
         self._publisher = stream_publisher(self, Float64MultiArray,
                                            graph.relative(graph.IRREGULARITY_TOPIC))
-        self._gate = ReadinessGate(self, self._publisher, values['wait_for_nodes'] or ())
+        self._gate = ReadinessGate(self, [self._publisher], values['wait_for_nodes'] or ())
         # the consumers' progress (railvib_ros.flow): never more than the lead ahead of them
         self._progress = ProgressListener(self)
         self._window = max(self._lead_samples, 2 * self._chunk)

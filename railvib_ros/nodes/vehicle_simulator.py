@@ -53,7 +53,7 @@ from railvib_ros.pacing import RealTimeSchedule
 from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
 from railvib_ros.health import simulator_health
 from railvib_ros.transient import TransientWatch
-from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS
+from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS, step_record_message
 from railvib_ros.step_record import (
     BATCH_LABEL, encode_record, FIELD_COUNT, LAYOUT_JSON, LAYOUT_LABEL)
 from railvib_ros.stream import StreamMonitor, Verdict
@@ -69,7 +69,7 @@ WAIT_REPORT_S = 2.0    # waiting longer for wait_for_nodes is logged (every 5 s)
 TYPED_RECHECK_STEPS = 100  # the typed topics' subscriber counts are looked at this often
 # lock-step maps up to this many queued steps' samples at once (a live Ks3 change applies
 # between two such batches)
-LOCKSTEP_BATCH_STEPS = 20
+LOCKSTEP_BATCH_STEPS = 100
 STIFFNESS = 'elastic_layer_stiffness_n_per_m'
 DAMPING = 'elastic_layer_damping_n_s_per_m'
 RAMP = 'stiffness_ramp_s'
@@ -221,7 +221,7 @@ class VehicleSimulatorNode(Node):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         ReadinessReporter(self)
         self._make_flow_control()
-        self._gate = ReadinessGate(self, self._step_publisher, values['wait_for_nodes'])
+        self._gate = ReadinessGate(self, self._record_publishers, values['wait_for_nodes'])
         self._thread = threading.Thread(target=self._loop, name='stepper', daemon=True)
         self._thread.start()
         self.get_logger().info(
@@ -235,18 +235,16 @@ class VehicleSimulatorNode(Node):
     def _make_publishers(self, values: dict) -> None:
         self._step_publisher = stream_publisher(self, Float64MultiArray,
                                                 graph.relative(graph.STEP_TOPIC))
-        step_message = Float64MultiArray()
-        step_message.layout.dim = [
-            MultiArrayDimension(label=LAYOUT_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)]
         # the field names, once: the records carry only the layout's id
         self._layout_publisher = self.create_publisher(
             String, graph.relative(graph.STEP_LAYOUT_TOPIC), LATCHED_QOS)
         self._layout_publisher.publish(String(data=LAYOUT_JSON))
-        step_message.data = array.array('d', bytes(8 * FIELD_COUNT))
         # every output is published as CDR bytes serialized once (nodes/serialized.py): the
         # record is written straight into its message's bytes
-        self._step_message = SerializedMessage(step_message, [])
-        self._record = self._step_message.trailing_float64('data')
+        self._step_message, self._record = step_record_message()
+        # the step records go out one per message while the topic has a subscriber (looked
+        # at every TYPED_RECHECK_STEPS steps: the recorder takes them in batches)
+        self._step_subscribed = True
         self._step_ns = int(round(self._step_s * 1e9))
         # stamp = step index x step + offset; ros_clock sets the offset when the schedule
         # (re)starts (_anchor_stamps), simulation leaves it 0
@@ -275,7 +273,10 @@ class VehicleSimulatorNode(Node):
         # per wheel: hub acceleration subscribed, contact force subscribed (re-checked every
         # TYPED_RECHECK_STEPS steps: 16 unsubscribed publishes cost more than the model step)
         self._typed_subscribed: list[tuple[bool, bool]] = []
-        self._output_publishers = [self._step_publisher]
+        # the step records, one per message and in batches: a recorder takes one or the other
+        self._record_publishers = [self._step_publisher] + (
+            [self._batch_publisher] if self._batch_steps else [])
+        self._output_publishers = list(self._record_publishers)
         if values['publish_per_wheel']:
             for wheel in WHEEL_NAMES:
                 accel = AccelStamped()
@@ -491,8 +492,11 @@ class VehicleSimulatorNode(Node):
                       damping_n_s_per_m=params.elastic_layer_damping_n_s_per_m,
                       starved=step.starved, out=self._record, segment=step.segment,
                       bridged=step.bridged, run_id=self._run_id)
-        # the record array is the message's data buffer (filled in place above)
-        self._step_publisher.publish(self._step_message.serialized())
+        if step.step_index % TYPED_RECHECK_STEPS == 1:
+            self._step_subscribed = self._step_publisher.get_subscription_count() > 0
+        if self._step_subscribed:
+            # the record array is the message's data buffer (filled in place above)
+            self._step_publisher.publish(self._step_message.serialized())
         if self._batch_steps:
             self._batch[self._batch_count] = self._record
             self._batch_count += 1

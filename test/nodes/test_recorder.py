@@ -42,8 +42,9 @@ def test_records_stream_and_closes_bag_on_sigint(graph_runner: GraphRunner, ros_
                                                  tmp_path: Path) -> None:
     bag = tmp_path / 'bag'
     recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
-        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC, graph.IRREGULARITY_TOPIC,
-                                         graph.hub_acceleration_topic('axle1_left')]})
+        'bag_path': str(bag), 'step_records_from': 'step',
+        'topics': [graph.STEP_TOPIC, graph.IRREGULARITY_TOPIC,
+                   graph.hub_acceleration_topic('axle1_left')]})
     step_pub = ros_node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS)
     chunk_pub = ros_node.create_publisher(Float64MultiArray, graph.IRREGULARITY_TOPIC,
                                           STREAM_QOS)
@@ -76,12 +77,53 @@ def test_records_stream_and_closes_bag_on_sigint(graph_runner: GraphRunner, ros_
         'samples', 'index,position_m,left_m,right_m']
 
 
+def batch_message(first: int, count: int,
+                  layout_label: str = step_record.LAYOUT_LABEL) -> Float64MultiArray:
+    """A step batch as the simulator publishes it: records ``first`` … ``first + count - 1``
+    (fields as :func:`step_message`)."""
+    msg = Float64MultiArray()
+    width = step_record.FIELD_COUNT
+    msg.layout.dim = [
+        MultiArrayDimension(label=step_record.BATCH_LABEL, size=count, stride=count * width),
+        MultiArrayDimension(label=layout_label, size=width, stride=width)]
+    msg.data = [value for k in range(first, first + count) for value in step_message(k).data]
+    return msg
+
+
+def test_step_records_from_batches_are_the_step_topics_messages(
+        graph_runner: GraphRunner, ros_node, tmp_path: Path) -> None:
+    """step_records_from: step_batch (the default): each batch's records are written as the step
+    topic's messages, one record each, with the simulator's step-topic layout; a batch of
+    another layout is dropped and counted."""
+    bag = tmp_path / 'bag'
+    recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
+        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC]})
+    publisher = ros_node.create_publisher(Float64MultiArray, graph.STEP_BATCH_TOPIC, STREAM_QOS)
+    wait_for_subscribers(publisher, 1, timeout_s=15.0)
+    publisher.publish(batch_message(1, 100))
+    publisher.publish(batch_message(101, 3, layout_label=step_record.FIELDS_LABEL))
+    publisher.publish(batch_message(101, 37))
+    time.sleep(1.0)  # reliable delivery of the tail before the recorder is stopped
+    assert graph_runner.stop() == {graph.RECORDER_NODE: 0}
+    output = recorder.stderr() + recorder.stdout()
+    assert 'Traceback' not in output
+    assert '1 step batch(es) of another layout dropped' in output
+    with AnyReader([bag]) as reader:
+        messages = [reader.deserialize(raw, connection.msgtype)
+                    for connection, _, raw in reader.messages()]
+        assert [c.topic for c in reader.connections] == [graph.STEP_TOPIC]
+    assert [list(m.data) for m in messages] == [list(step_message(k).data)
+                                                for k in range(1, 138)]
+    assert {tuple((d.label, d.size, d.stride) for d in m.layout.dim) for m in messages} == {
+        ((step_record.LAYOUT_LABEL, step_record.FIELD_COUNT, step_record.FIELD_COUNT),)}
+
+
 def test_type_hash_matches_rclpy(graph_runner: GraphRunner, ros_node, tmp_path: Path) -> None:
     """The bag's RIHS01 hashes (rosbags type store) equal the ones rclpy publishes with."""
     bag = tmp_path / 'bag'
     graph_runner.start(graph.RECORDER_NODE, parameters={
-        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC,
-                                         graph.hub_acceleration_topic('axle1_left')]})
+        'bag_path': str(bag), 'step_records_from': 'step',
+        'topics': [graph.STEP_TOPIC, graph.hub_acceleration_topic('axle1_left')]})
     publishers = [ros_node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS),
                   ros_node.create_publisher(AccelStamped,
                                             graph.hub_acceleration_topic('axle1_left'),
@@ -129,7 +171,7 @@ def test_mcap_ros2_support_decodes_the_bag(graph_runner: GraphRunner, ros_node,
                                         reason='mcap-ros2-support not installed (optional)')
     bag = tmp_path / 'bag'
     graph_runner.start(graph.RECORDER_NODE, parameters={
-        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC]})
+        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC], 'step_records_from': 'step'})
     step_pub = ros_node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS)
     wait_for_subscribers(step_pub, 1, timeout_s=15.0)
     for k in range(5):
@@ -146,7 +188,8 @@ def test_use_sim_time_without_clock_is_counted_and_warned(graph_runner: GraphRun
     """With use_sim_time and no /clock every stamp is 0: the recorder says so, not silently."""
     bag = tmp_path / 'bag'
     recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
-        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC], 'use_sim_time': True})
+        'bag_path': str(bag), 'topics': [graph.STEP_TOPIC], 'use_sim_time': True,
+        'step_records_from': 'step'})
     step_pub = ros_node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS)
     wait_for_subscribers(step_pub, 1, timeout_s=15.0)
     for k in range(20):
@@ -158,3 +201,18 @@ def test_use_sim_time_without_clock_is_counted_and_warned(graph_runner: GraphRun
     assert '20 stamped 0 (no /clock)' in stderr
     with AnyReader([bag]) as reader:
         assert [stamp for _, stamp, _ in reader.messages()] == [0] * 20
+
+
+def test_step_records_from_batches_without_batches_is_warned(graph_runner: GraphRunner,
+                                                             ros_node, tmp_path: Path) -> None:
+    """A step topic published without its batches (a simulator with batch_steps: 0) while the
+    recorder takes the records from the batches: the recorder says what to set."""
+    recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
+        'bag_path': str(tmp_path / 'bag'), 'topics': [graph.STEP_TOPIC]})
+    ros_node.create_publisher(Float64MultiArray, graph.STEP_TOPIC, STREAM_QOS)
+    deadline = time.monotonic() + 20.0
+    while 'batch_steps > 0' not in recorder.stderr() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert graph_runner.stop() == {graph.RECORDER_NODE: 0}
+    assert (f'{graph.STEP_TOPIC} is published but {graph.STEP_BATCH_TOPIC} is not'
+            in recorder.stderr())

@@ -23,6 +23,7 @@ from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.nodes.parameters import node_defaults
 from railvib_ros.step_record import decode_records, STEP_FIELDS
+from railvib_ros.nodes.vehicle_simulator import LOCKSTEP_BATCH_STEPS
 from railvib_ros.stream import chunk_layout, encode_chunk
 
 SIM = graph.SIMULATOR_NODE
@@ -142,7 +143,8 @@ def test_lockstep_waits_for_a_recorder_behind_on_a_per_wheel_topic(graph_runner,
     probe.wait_until(lambda: len(probe.steps) >= OUTPUT_WINDOW_STEPS, timeout_s=60.0)
     probe.wait(2.0)
     held = probe.statuses[-1]['steps']
-    assert OUTPUT_WINDOW_STEPS <= held <= 1 + OUTPUT_WINDOW_STEPS + 20, held  # 20-step batches
+    # a lock-step batch is stepped whole once it starts
+    assert OUTPUT_WINDOW_STEPS <= held <= 1 + OUTPUT_WINDOW_STEPS + LOCKSTEP_BATCH_STEPS, held
     received_ns[0] = 5_000_000_000
     probe.wait_until(lambda: len(probe.steps) >= 5000, timeout_s=60.0)
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
