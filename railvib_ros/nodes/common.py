@@ -175,6 +175,9 @@ def run_node(
     for timer in node.timers:  # nothing fires while the executor shuts down
         timer.cancel()
     executor.shutdown(timeout_sec=1.0)
+    # the executor's C++ side goes first, while its node and context are alive (its destructor
+    # after both has been seen to abort the process at exit, 1 run in ~50)
+    del executor
     node.destroy_node()
     rclpy.try_shutdown()
     return EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK

@@ -117,12 +117,14 @@ def test_stream_is_the_synthesizers_stream(graph_runner, probe):
     probe.wait_until(lambda: reader.sample_count() >= 505, timeout_s=30.0)
     probe.wait(0.5)  # nothing may follow the last sample
     chunks = reader.snapshot()
-    # one stream identity for the whole run, and the sample rate, in the samples label
+    # one stream identity for the whole run, and the sample rate, in the samples label; the
+    # last chunk says it ends the stream
     stream_label = chunks[0][0][0]
     assert stream_label.startswith(SAMPLES_LABEL + ';stream=')
     assert stream_label.endswith(';rate_hz=1000')
-    for labels, sizes, data, _ in chunks:
-        assert labels == [stream_label, FIELDS_LABEL]
+    for count, (labels, sizes, data, _) in enumerate(chunks, start=1):
+        end = ';end=1' if count == len(chunks) else ''
+        assert labels == [stream_label + end, FIELDS_LABEL]
         assert sizes == [data.size // 4, 4] and data.size % 4 == 0
     assert [sizes[0] for _, sizes, _, _ in chunks] == [CHUNK] * 50 + [5]
     samples = reader.samples()
