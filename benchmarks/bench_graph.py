@@ -50,7 +50,6 @@ import numpy as np
 from railvib_ros import graph
 from railvib_ros.step_record import decode_records, FIELD_COUNT
 
-CHUNK_SAMPLES = 10  # config/nodes.yaml track_irregularity.chunk_samples
 SAMPLE_RATE_HZ = 1000.0  # one stream sample per 1 ms step (track preset)
 CONNECT_TIMEOUT_S = 30.0
 STALL_TIMEOUT_S = 8.0
@@ -138,6 +137,14 @@ class Case:
     (``-steps``: the path before the recorder took the batches)."""
 
     @property
+    def chunk_samples(self) -> int:
+        """Samples per stream message (config/nodes.yaml, as the generator chooses)."""
+        from railvib_ros.nodes.parameters import node_defaults
+
+        defaults = node_defaults(graph.TRACK_NODE)
+        return defaults['unpaced_chunk_samples' if self.rate_scale == 0 else 'chunk_samples']
+
+    @property
     def samples(self) -> int:
         """Stream samples = steps fed with input."""
         return int(round(self.track_s * SAMPLE_RATE_HZ))
@@ -206,9 +213,10 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
 
     from railvib_ros.graph_runner import GraphRunner, wait_until
 
-    bag = work / f'bag_{case.name}'
+    run = next(k for k in range(1, 1000) if not (work / f'bag_{case.name}_{k}').exists())
+    bag = work / f'bag_{case.name}_{run}'  # a case may be given more than once
     result: dict[str, Any] = {'case': case.name}
-    with GraphRunner(log_dir=work / f'logs_{case.name}') as runner:
+    with GraphRunner(log_dir=work / f'logs_{case.name}_{run}') as runner:
         context = runner.client_context()
         probe = StatusProbe(node=rclpy.create_node(
             f'bench_graph_probe_{os.getpid()}', context=context,
@@ -290,9 +298,9 @@ def analyse_bag(data: dict[str, Any], case: Case, status: dict[str, Any]) -> dic
     out['every_sample_stepped'] = out['fed_steps'] == case.samples
     chunks = data['chunk_ns'] * 1e-9
     out['stream_chunks_in_bag'] = data['counts'].get(graph.IRREGULARITY_TOPIC, 0)
-    out['stream_chunks_expected'] = -(-case.samples // CHUNK_SAMPLES)
+    out['stream_chunks_expected'] = -(-case.samples // case.chunk_samples)
     # backlog seen by the recorder: samples received minus steps done, at each step
-    received = np.searchsorted(np.sort(chunks), receive_s[fed], side='right') * CHUNK_SAMPLES
+    received = np.searchsorted(np.sort(chunks), receive_s[fed], side='right') * case.chunk_samples
     out['max_backlog_samples'] = int(max(0, (received - (index[fed] - index[first] + 1)).max()))
     typed = [data['counts'].get(t, 0) for t in graph.TYPED_TOPICS]
     out['typed_missing_max'] = (max(out['bag_steps'] - c for c in typed)

@@ -24,6 +24,8 @@ track_irregularity:
     track_preset: ''              # '' = default_preset of track.yaml
     track_config_file: ''         # '' = the package's config/track.yaml
     chunk_samples: 10             # samples per message (10 ms at 1 kHz)
+    unpaced_chunk_samples: 100    # ... at rate_scale 0: a lock-step run at 10-sample chunks
+                                  # is bound by the messages at ~15x real time, at 100 ~30x
     rate_scale: 1.0               # at most this x real time; 0 = as fast as the consumers take
                                   # it (a lock-step run at the slowest node's speed)
     lead_s: 0.5                   # stream at most this far (s of track) ahead of the schedule

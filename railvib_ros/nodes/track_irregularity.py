@@ -6,7 +6,8 @@ overriding its seed, speed, sample rate, band and scaling. Chunks follow the lay
 slowest simulator that reports consuming them (:mod:`railvib_ros.flow`), and, unless
 ``rate_scale`` is 0, no faster than ``rate_scale`` times real time (``lead_s`` ahead of that
 wall-clock schedule): a real-time consumer never waits, a lock-step one gets the stream as
-fast as it takes it and none is ever flooded.
+fast as it takes it and none is ever flooded. At ``rate_scale`` 0 the chunks have
+``unpaced_chunk_samples`` samples (per-message costs would bound such a run).
 Streaming starts when every node of ``wait_for_nodes`` is ready (:mod:`railvib_ros.readiness`):
 its subscription matched with this publisher both ways, and its own outputs matched with every
 other waited-for node that subscribes to them; until then the node logs what it waits for.
@@ -51,6 +52,8 @@ SPECS = (
     ParameterSpec('track_preset', str, 'track preset of track.yaml ("" = default)'),
     ParameterSpec('track_config_file', str, 'track YAML ("" = the package\'s own)'),
     ParameterSpec('chunk_samples', int, 'samples per message', low=1, high=10000),
+    ParameterSpec('unpaced_chunk_samples', int, 'samples per message at rate_scale 0 (fewer, '
+                  'larger messages for a run as fast as the consumers go)', low=1, high=10000),
     ParameterSpec('rate_scale', float, 'publish at most this many times faster than real '
                   'time; 0 = as fast as the consumers take it (flow control)',
                   low=0.0, high=1000.0),
@@ -133,8 +136,9 @@ class TrackIrregularityNode(Node):
         self._stream = synthesizer.stream(start_m=values['start_position_m'])
         self._rate_hz = preset.sample_rate_hz
         self._stream_id = uuid.uuid4().hex[:12]
-        self._chunk = values['chunk_samples']
         self._rate_scale = values['rate_scale']
+        self._chunk = values['unpaced_chunk_samples' if self._rate_scale == 0 else
+                             'chunk_samples']
         self._lead_samples = int(values['lead_s'] * self._rate_hz)
         self._total_samples = (int(round(values['duration_s'] * self._rate_hz))
                                if values['duration_s'] > 0 else None)

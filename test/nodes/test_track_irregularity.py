@@ -28,7 +28,8 @@ from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
 TRACK = graph.TRACK_NODE
-CHUNK = 10           # config/nodes.yaml track_irregularity.chunk_samples
+CHUNK = node_defaults(TRACK)['chunk_samples']  # config/nodes.yaml
+UNPACED_CHUNK = node_defaults(TRACK)['unpaced_chunk_samples']  # ... at rate_scale 0
 DEFAULT_RATE_HZ = 1000.0  # sample_rate_hz of the default preset fra_class_5_metro
 DEFAULT_SEED = 5     # seed of fra_class_5_metro (config/track.yaml)
 LEAD_S = node_defaults(TRACK)['lead_s']  # config/nodes.yaml, what the node streams with
@@ -306,9 +307,9 @@ def test_uncapped_without_a_reporting_consumer_the_stream_trickles_on(graph_runn
     chunks = reader.snapshot()
     first_index = np.array([chunk[2][0] for chunk in chunks])
     received = np.array([chunk[3] for chunk in chunks])
-    np.testing.assert_array_equal(first_index, np.arange(0, 2000, CHUNK))
+    np.testing.assert_array_equal(first_index, np.arange(0, 2000, UNPACED_CHUNK))
     trickle = received[first_index >= LEAD_S * DEFAULT_RATE_HZ + 100]
     # about real time after the lead (not a flood, not a stall)
-    rate = (trickle.size - 1) * CHUNK / (trickle[-1] - trickle[0])
+    rate = (trickle.size - 1) * UNPACED_CHUNK / (trickle[-1] - trickle[0])
     assert 0.5 * DEFAULT_RATE_HZ < rate < 1.5 * DEFAULT_RATE_HZ, rate
     assert graph_runner.stop() == {TRACK: 0}
