@@ -197,7 +197,7 @@ def blas_threads(params, base) -> None:
 
     def make():
         simulator = VehicleSimulator(params=params, settings=base)
-        simulator.start_on_rail(rail[0])
+        simulator.start_on_rail(rail.reshape(-1, 8)[0])
         return simulator
 
     def unlimited(simulator):  # the whole-run path without run()'s own BLAS limit
