@@ -66,7 +66,8 @@ vehicle_simulator:
     wait_for_nodes: []            # first step once these are matched with the outputs both
                                   # ways; a full run (launch, demo) names bag_recorder
     wheel_flats: []               # e.g. ["axle1_left length_m=0.05"]: a fresh 50 mm flat
-                                  # (depth L²/16R) on that wheel; depth_m=, start_m= optional
+                                  # on that wheel (depth: the chord's sagitta, ~L²/8R);
+                                  # shape=rounded [depth_m=] a worn one; start_m= optional
     max_queue_s: 10.0             # input waiting longer than this is dropped (s)
     max_catch_up_s: 1.0           # realtime: skip (and count) steps beyond this lateness (s)
     max_catch_up_rate: 2.0        # realtime: after a stall catch up at most this x real time,

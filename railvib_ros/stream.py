@@ -287,8 +287,9 @@ class StreamMonitor:
                 chunk.first - self._next_index + 1)
         self._next_index = chunk.first + len(rows)
         self._last = rows[-1].copy()
-        short = self._tail is not None and len(rows) < BRIDGE_CONTEXT
-        self._tail = (np.vstack([self._tail, rows])[-BRIDGE_CONTEXT:] if short
+        tail = self._tail
+        self._tail = (np.vstack([tail, rows])[-BRIDGE_CONTEXT:]
+                      if tail is not None and len(rows) < BRIDGE_CONTEXT
                       else rows[-BRIDGE_CONTEXT:].copy())
 
     def _bridge(self, after: np.ndarray, missing: int) -> np.ndarray:

@@ -111,8 +111,9 @@ SPECS = (
     ParameterSpec('wait_for_nodes', list, 'take the first step once these nodes are matched '
                   'with the outputs both ways (railvib_ros.readiness): a simulator started '
                   'into a running stream loses no step to a late match; [] = at once'),
-    ParameterSpec('wheel_flats', list, 'wheel flats, each "<wheel> length_m=… [depth_m=…] '
-                  '[start_m=…]" (railvib_ros.track.defects; depth 0 = a fresh flat\'s)'),
+    ParameterSpec('wheel_flats', list, 'wheel flats, each "<wheel> length_m=… [start_m=…]" (a '
+                  'fresh flat, a chord) or "… shape=rounded [depth_m=…]" (a worn one; '
+                  'railvib_ros.track.defects)'),
     ParameterSpec('max_queue_s', float, 'input kept waiting at most this long (s); older '
                   'samples are dropped and counted', low=0.01, high=600.0),
     ParameterSpec('max_catch_up_s', float, 'realtime: a loop later than this (s) skips the '

@@ -22,12 +22,18 @@ Rail-side defects are functions of the track position x and are added to the ran
 Wheel-side defects are functions of the distance the wheel has rolled, periodic with its
 circumference:
 
-- :class:`WheelFlat` — the rounded (haversine) wheel flat of Newton & Clark (1979), "An
-  investigation into the dynamic effects on the track of wheelflats on railway vehicles",
-  J. Mech. Eng. Sci. 21(4), 287-297: of length L and depth d it acts as the irregularity
-  −(d/2)·(1 − cos(2π·s/L)) over 0 ≤ s − s_0 ≤ L of each turn (s the distance rolled). A fresh
-  flat of length L on a wheel of radius R has the chord depth d = L²/(16·R) (the same paper);
-  that is the depth when none is given.
+- :class:`WheelFlat` — a wheel flat of length L on a wheel of radius R, acting once a turn
+  over 0 ≤ s − s_0 ≤ L (s the distance rolled), of one of two shapes (``shape``):
+
+  - ``fresh`` (the default): the flat as it is cut, a chord of length L. The irregularity is
+    the gap between the wheel's circle and the chord,
+    −(√(R² − (s − s_0 − L/2)²) − √(R² − L²/4)), so its depth is the chord's sagitta
+    d = R − √(R² − L²/4) ≈ L²/(8·R). The length is the one measured on a new flat.
+  - ``rounded``: the worn (haversine) flat of Newton & Clark (1979), "An investigation into
+    the dynamic effects on the track of wheelflats on railway vehicles", J. Mech. Eng. Sci.
+    21(4), 287-297: −(d/2)·(1 − cos(2π·(s − s_0)/L)); d is ``depth_m`` or, when none is
+    given, L²/(16·R): the depth of a fresh flat of length L/√2 worn round to length L (a
+    rounded flat is longer than the fresh one it came from, at the same depth).
 """
 from __future__ import annotations
 
@@ -40,7 +46,7 @@ import numpy as np
 from railvib_ros.errors import ParameterRangeError
 
 __all__ = ['DEFECT_KINDS', 'defect_from_mapping', 'defect_from_text', 'DippedJoint',
-           'IsolatedDip', 'rail_defect_heights', 'RailDefect', 'RAILS', 'WheelFlat',
+           'FLAT_SHAPES', 'IsolatedDip', 'rail_defect_heights', 'RailDefect', 'RAILS', 'WheelFlat',
            'wheel_flat_from_text', 'wheel_flat_heights']
 
 RAILS = ('both', 'left', 'right')
@@ -198,23 +204,35 @@ def defect_from_text(text: str) -> RailDefect:
     return defect_from_mapping({'kind': kind, **values})
 
 
+FLAT_SHAPES = ('fresh', 'rounded')
+"""Shapes of :class:`WheelFlat` (the module docstring)."""
+
+
 @dataclass(frozen=True)
 class WheelFlat:
-    """A rounded wheel flat of ``length_m`` (and ``depth_m``; 0 = a fresh flat's
-    L²/(16·R)) on ``wheel``, first met ``start_m`` into the run (see the module docstring)."""
+    """A wheel flat of ``length_m`` and ``shape`` on ``wheel``, first met ``start_m`` into the
+    run (see the module docstring): ``fresh`` (a chord; its depth is the sagitta) or
+    ``rounded`` (haversine, of ``depth_m``; 0 = L²/(16·R))."""
 
     wheel: str
     length_m: float
     wheel_radius_m: float
     depth_m: float = 0.0
     start_m: float = 0.0
+    shape: str = 'fresh'
 
     def __post_init__(self) -> None:
         _positive('length_m', self.length_m)
         _positive('wheel_radius_m', self.wheel_radius_m)
         _finite('start_m', self.start_m)
+        if self.shape not in FLAT_SHAPES:
+            raise ParameterRangeError(f'shape must be one of {", ".join(FLAT_SHAPES)} '
+                                      f'(got {self.shape!r})')
         if self.depth_m < 0.0 or not math.isfinite(self.depth_m):
             raise ParameterRangeError(f'depth_m must be >= 0 (got {self.depth_m!r})')
+        if self.depth_m and self.shape == 'fresh':
+            raise ParameterRangeError('a fresh flat\'s depth follows from its length (the '
+                                      'chord\'s sagitta): give shape=rounded with depth_m')
         if self.length_m >= self.circumference_m / 2:
             raise ParameterRangeError(f'a flat of {self.length_m:g} m is longer than half '
                                       f'the wheel circumference ({self.circumference_m:.3g} m)')
@@ -226,25 +244,35 @@ class WheelFlat:
 
     @property
     def effective_depth_m(self) -> float:
-        """The depth given, or the fresh flat's chord depth L²/(16·R) (m)."""
-        return self.depth_m or self.length_m ** 2 / (16.0 * self.wheel_radius_m)
+        """The depth (m): a fresh flat's sagitta R − √(R² − L²/4); a rounded flat's
+        ``depth_m`` or L²/(16·R)."""
+        radius, length = self.wheel_radius_m, self.length_m
+        if self.shape == 'fresh':
+            return radius - math.sqrt(radius ** 2 - length ** 2 / 4.0)
+        return self.depth_m or length ** 2 / (16.0 * radius)
 
     def heights(self, rolled_m: np.ndarray) -> np.ndarray:
         """The flat's irregularity (m) after the wheel rolled ``rolled_m``."""
         turn = np.mod(np.asarray(rolled_m, dtype=float) - self.start_m, self.circumference_m)
-        return _cosine_dip(turn, self.effective_depth_m, self.length_m)
+        if self.shape == 'rounded':
+            return _cosine_dip(turn, self.effective_depth_m, self.length_m)
+        radius, half = self.wheel_radius_m, self.length_m / 2.0
+        offset = np.clip(turn - half, -half, half)  # from the chord's middle
+        gap = np.sqrt(radius ** 2 - offset ** 2) - math.sqrt(radius ** 2 - half ** 2)
+        return np.where(turn <= self.length_m, -gap, 0.0)
 
 
 def wheel_flat_from_text(text: str, *, wheel_radius_m: float,
                          wheel_names: Sequence[str]) -> WheelFlat:
-    """A flat from ``"axle1_left length_m=0.05 depth_m=0.0004 start_m=2.0"`` (depth and start
-    optional) on one of ``wheel_names``, of radius ``wheel_radius_m``.
+    """A flat from ``"axle1_left length_m=0.05 start_m=2.0"`` (a fresh flat) or
+    ``"axle1_left length_m=0.07 shape=rounded depth_m=0.0004"`` (start, shape and a rounded
+    flat's depth optional) on one of ``wheel_names``, of radius ``wheel_radius_m``.
 
     Raises:
         ParameterRangeError: text not of that form, an unknown wheel, a missing, unknown or
             out-of-range key.
     """
-    wheel, values = _text_values(text, words=())
+    wheel, values = _text_values(text, words=('shape',))
     if wheel not in wheel_names:
         raise ParameterRangeError(f'wheel flat on {wheel!r}: wheels are '
                                   f'{", ".join(wheel_names)}')

@@ -69,8 +69,9 @@ def test_a_wheel_flat_acts_once_a_turn_on_its_wheel_as_offline():
 
     config = load_vehicle_config()
     params = config.preset()
+    # the smooth (rounded) shape: its peak response is the same every turn at 1 kHz samples
     flat = WheelFlat(wheel='axle2_right', length_m=0.06, wheel_radius_m=params.wheel_radius_m,
-                     start_m=0.5)
+                     start_m=0.5, shape='rounded')
     speed, count = 10.0, 2000      # 0.01 m per 1 ms sample
     rows = [[0.01 * (index + 1), 0.0, 0.0, 0.0] for index in range(count)]
 
