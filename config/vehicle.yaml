@@ -42,6 +42,8 @@ presets:
     rail_head_radius_m: 0.3
     youngs_modulus_pa: 2.06e+11      # 2.06e+5 N/mm²
     poisson_ratio: 0.3
+    hertz_coefficient: paper         # C_H: paper eq. 17a (1.189e11 N/m^1.5, k_H 1.546e9 N/m)
+                                     # | zhai (Zhai's empirical conical-tread G: k_H 1.24e9)
     sweep_ks3_scale: 1.0
 
   # Physically consistent: Table 1 with stiffnesses read as kN/m (car sag 0.111 m, car bounce
@@ -83,6 +85,7 @@ presets:
     rail_head_radius_m: 0.3
     youngs_modulus_pa: 2.06e+11
     poisson_ratio: 0.3
+    hertz_coefficient: paper         # paper eq. 17a; zhai: Zhai's empirical G (docs/model.md)
     sweep_ks3_scale: 1000.0         # Table 2 read as kN/m
 
 # The track under each wheel (CLI --track-support, simulator parameter track_support): lumped

@@ -38,8 +38,9 @@ def _report(arguments: argparse.Namespace) -> int:
                   f'{layer.stiffness_n_per_m / 1e6:9.4g} MN/m, '
                   f'{layer.damping_n_s_per_m / 1e3:8.4g} kN·s/m')
     print(f'  static wheel load P0        {contact.static_load_n:12.1f} N   (paper eq. 16)')
+    source = 'Zhai, conical tread' if params.hertz_coefficient == 'zhai' else 'paper eq. 17a'
     print(f'  Hertz coefficient C_H       {contact.coefficient_n_per_m1_5:12.4g} N/m^1.5 '
-          '(paper eq. 17a)')
+          f'({source})')
     print(f'  contact tangent stiffness   {contact.tangent_stiffness_n_per_m:12.4g} N/m')
     print(f'  static contact compression  {contact.static_compression_m * 1e6:12.2f} µm')
     print('  static sag under gravity (m):')

@@ -7,7 +7,10 @@ import numpy as np
 
 from railvib_ros.model.parameters import VehicleParameters
 
-__all__ = ['HertzContact']
+__all__ = ['HertzContact', 'ZHAI_CONICAL_G']
+
+ZHAI_CONICAL_G = 4.57e-8
+"""Zhai's contact constant of a conical tread at R = 1 m (m/N^{2/3}): G = 4.57·R^{-0.149}·1e-8."""
 
 
 @dataclass(frozen=True)
@@ -15,7 +18,12 @@ class HertzContact:
     """Hertz law P = C_H·δ^{3/2} (δ > 0 compression, m; P in N), and its static point.
 
     Attributes:
-        coefficient_n_per_m1_5: C_H of paper eq. 17a, (2/3)·E/(1-μ)·(r_w·r_r)^{1/4}.
+        coefficient_n_per_m1_5: C_H; ``hertz_coefficient: paper``: paper eq. 17a,
+            (2/3)·E/(1-μ)·(r_w·r_r)^{1/4} (1.189e11 N/m^1.5 for the presets); ``zhai``: G^{-3/2}
+            with Zhai's empirical G = 4.57·R^{-0.149}·1e-8 m/N^{2/3} of a conical tread (R the
+            wheel radius, m; W. Zhai, "Vehicle-Track Coupled Dynamics: Theory and
+            Applications", Springer 2020, ch. 2), 8.6e10 N/m^1.5 on R = 0.45 m: k_H is 20 %
+            lower than the paper's and P1, ∝ √k_H, 10 % lower.
         static_load_n: P0 per wheel, paper eq. 16: (Mc/8 + Mt/4 + Mw/2 + Mtan)·g.
     """
 
@@ -24,9 +32,13 @@ class HertzContact:
 
     @classmethod
     def from_parameters(cls, params: VehicleParameters) -> HertzContact:
-        """Build the contact of ``params`` from paper eqs. 16 and 17a."""
-        coefficient = (2.0 / 3.0) * params.youngs_modulus_pa / (1.0 - params.poisson_ratio) * (
-            params.wheel_radius_m * params.rail_head_radius_m) ** 0.25
+        """Build the contact of ``params`` from paper eq. 16 and its ``hertz_coefficient``."""
+        if params.hertz_coefficient == 'zhai':
+            coefficient = (ZHAI_CONICAL_G * params.wheel_radius_m ** -0.149) ** -1.5
+        else:
+            coefficient = (2.0 / 3.0) * params.youngs_modulus_pa / (
+                1.0 - params.poisson_ratio) * (
+                params.wheel_radius_m * params.rail_head_radius_m) ** 0.25
         static_load = (0.125 * params.car_mass_kg + 0.25 * params.bogie_mass_kg
                        + 0.5 * params.wheelset_mass_kg + params.hub_mass_kg
                        ) * params.gravity_m_per_s2

@@ -81,6 +81,10 @@ class VehicleParameters:
     rail_head_radius_m: float
     youngs_modulus_pa: float
     poisson_ratio: float
+    hertz_coefficient: str
+    """How C_H of P = C_H·δ^{3/2} is found (:class:`~railvib_ros.model.contact.HertzContact`):
+    ``paper`` (eq. 17a, from E, μ and the two radii) or ``zhai`` (Zhai's empirical G of a
+    conical tread, from the wheel radius)."""
     sweep_ks3_scale: float
     track_support: TrackSupport | None = None
 
@@ -122,9 +126,11 @@ _NON_NEGATIVE_KEYS = ('primary_damping_n_s_per_m', 'secondary_damping_n_s_per_m'
 
 VEHICLE_SCHEMA: dict[str, Field] = {
     field.name: Field(float, non_negative if field.name in _NON_NEGATIVE_KEYS else positive)
-    for field in dataclasses.fields(VehicleParameters) if field.name != 'track_support'
+    for field in dataclasses.fields(VehicleParameters)
+    if field.name not in ('track_support', 'hertz_coefficient')
 }
 VEHICLE_SCHEMA['poisson_ratio'] = Field(float, in_range(0.0, 0.4999))
+VEHICLE_SCHEMA['hertz_coefficient'] = Field(str, one_of('paper', 'zhai'))
 
 TRACK_LAYER_SCHEMA: dict[str, Field] = {
     'name': Field(str),

@@ -1,6 +1,9 @@
 """Assembly of M, K, C, static equilibrium and modes, against hand calculations."""
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import numpy as np
 import pytest
 
@@ -46,6 +49,19 @@ def test_hertz_constants(physical):
     assert contact.static_load_n == pytest.approx(77420.0, rel=1e-12)
     # k_H = dP/dδ of the paper's eq. 17b at the static load: 1.5·C_H^(2/3)·P0^(1/3) ≈ 1.5e9 N/m
     assert contact.tangent_stiffness_n_per_m == pytest.approx(1.546e9, rel=1e-3)
+
+
+def test_zhai_hertz_coefficient_and_its_effect_on_p1(physical):
+    # Zhai, "Vehicle-Track Coupled Dynamics" (Springer 2020), ch. 2: δ = G·P^(2/3) with
+    # G = 4.57·R^-0.149·1e-8 m/N^(2/3) for a conical tread; R = 0.45 m: G = 5.148e-8, so
+    # C_H = G^-1.5 = 8.563e10 N/m^1.5 and k_H = 1.5·C_H^(2/3)·P0^(1/3) = 1.242e9 N/m
+    zhai = assemble(dataclasses.replace(physical, hertz_coefficient='zhai')).contact
+    assert zhai.coefficient_n_per_m1_5 == pytest.approx(8.563e10, rel=1e-3)
+    assert zhai.tangent_stiffness_n_per_m == pytest.approx(1.242e9, rel=1e-3)
+    # Jenkins et al. (1974): P1 - P0 = 2α·v·√(k_H·m_u), so 10 % lower than with the paper's k_H
+    paper = assemble(physical).contact
+    ratio = math.sqrt(zhai.tangent_stiffness_n_per_m / paper.tangent_stiffness_n_per_m)
+    assert ratio == pytest.approx(0.896, abs=1e-3)
 
 
 @pytest.mark.parametrize('preset', ['physical', 'paper_as_printed'])

@@ -58,6 +58,7 @@ _DELETE = object()
     ('wheel_radius_m', _DELETE, 'missing key'),
     ('wheel_colour', 'red', 'unknown key'),
     ('poisson_ratio', 0.7, 'must be in'),
+    ('hertz_coefficient', 'guessed', 'must be one of paper, zhai'),
 ])
 def test_bad_preset_gives_one_line_error(tmp_path, key, value, reason):
     data = _raw()
