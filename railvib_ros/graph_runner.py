@@ -66,7 +66,7 @@ class DomainLease:
         """Give the domain id back (idempotent); the file's content marks when."""
         if not self.lock_file.closed:
             os.ftruncate(self.lock_file.fileno(), 0)
-            self.lock_file.write(f'released {time.time():.3f}\n'.encode())
+            self.lock_file.write(f'released {time.time()!r}\n'.encode())
             self.lock_file.flush()
             fcntl.flock(self.lock_file, fcntl.LOCK_UN)
             self.lock_file.close()

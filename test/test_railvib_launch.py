@@ -22,9 +22,10 @@ import pytest
 launch_testing = pytest.importorskip(
     'launch_testing', reason='launch_testing is not installed (its pytest plugin needs '
     'pytest < 8.1: run it with launch_test or in .venv-launch-testing)')
-if 'AMENT_PREFIX_PATH' not in os.environ:  # not an installed package: nothing to launch
-    pytest.skip('the package is not installed (colcon build; . install/setup.sh)',
-                allow_module_level=True)
+# not an installed package: nothing to launch. A mark, not a module-level skip: launch_testing's
+# plugin imports every test module in its collection hook, where a skip ends the collection of
+# the whole directory
+INSTALLED = 'AMENT_PREFIX_PATH' in os.environ
 
 import launch  # noqa: E402 - only where launch_testing is
 import launch_testing.actions  # noqa: E402
@@ -41,6 +42,8 @@ BAG = Path(tempfile.mkdtemp(prefix='railvib_launch_test_')) / 'bag'
 
 
 @pytest.mark.launch_test
+@pytest.mark.skipif(not INSTALLED, reason='the package is not installed (colcon build; . '
+                    'install/setup.sh)')
 def generate_test_description():
     """The installed launch file with its defaults, the bag in a scratch directory."""
     launch_file = Path(get_package_share_directory(graph.PACKAGE_NAME)) / 'launch' / \
