@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -72,7 +73,9 @@ def test_the_suite_collects_under_the_ros_install_pytest(ros2_tools, run_command
     output = run_command([str(ros2_tools.launch_testing_python), '-m', 'pytest',
                           '--collect-only', '-q', '-p', 'no:cacheprovider'], ROOT,
                          dict(os.environ))
-    assert 'error' not in output.lower() and ' tests collected' in output, output[-3000:]
+    # the summary line, which names collection errors ('…, 2 errors in …') if there are any
+    summary = output.strip().splitlines()[-1]
+    assert re.fullmatch(r'\d+ tests collected in [\d.]+s', summary), output[-3000:]
 
 
 def test_the_installed_executables_run_the_graph(workspace, installed_env, tmp_path):
