@@ -243,8 +243,8 @@ class VehicleSimulatorNode(Node):
         # every output is published as CDR bytes serialized once (nodes/serialized.py): the
         # record is written straight into its message's bytes
         self._step_message, self._record = step_record_message()
-        # the step records go out one per message while the topic has a subscriber (looked
-        # at every TYPED_RECHECK_STEPS steps: the recorder takes them in batches)
+        # the step records go out one per message while the topic has a subscriber (the
+        # recorder takes them in batches; _recheck_subscribers)
         self._step_subscribed = True
         self._step_ns = int(round(self._step_s * 1e9))
         # stamp = step index x step + offset; ros_clock sets the offset when the schedule
@@ -271,8 +271,8 @@ class VehicleSimulatorNode(Node):
         self._wheel_publishers = []
         self._typed_topics: list[str] = []      # resolved, for the recorders' progress
         self._first_stamp_ns: int | None = None
-        # per wheel: hub acceleration subscribed, contact force subscribed (re-checked every
-        # TYPED_RECHECK_STEPS steps: 16 unsubscribed publishes cost more than the model step)
+        # per wheel: hub acceleration subscribed, contact force subscribed
+        # (_recheck_subscribers)
         self._typed_subscribed: list[tuple[bool, bool]] = []
         # the step records, one per message and in batches: a recorder takes one or the other
         self._record_publishers = [self._step_publisher] + (
@@ -494,7 +494,7 @@ class VehicleSimulatorNode(Node):
                       starved=step.starved, out=self._record, segment=step.segment,
                       bridged=step.bridged, run_id=self._run_id)
         if step.step_index % TYPED_RECHECK_STEPS == 1:
-            self._step_subscribed = self._step_publisher.get_subscription_count() > 0
+            self._recheck_subscribers()
         if self._step_subscribed:
             # the record array is the message's data buffer (filled in place above)
             self._step_publisher.publish(self._step_message.serialized())
@@ -546,11 +546,16 @@ class VehicleSimulatorNode(Node):
         if self._batch_count and len(self._queue) < self._samples_per_step:
             self._publish_batch()
 
+    def _recheck_subscribers(self) -> None:
+        # a publish nobody takes costs more than the model step (16 of them per step): the
+        # per-step outputs go only to topics with subscribers, looked at every
+        # TYPED_RECHECK_STEPS steps (a new subscriber gets its first message within as many)
+        self._step_subscribed = self._step_publisher.get_subscription_count() > 0
+        self._typed_subscribed = [
+            (accel_pub.get_subscription_count() > 0, force_pub.get_subscription_count() > 0)
+            for accel_pub, _, force_pub, _ in self._wheel_publishers]
+
     def _publish_typed(self, step: FollowedStep) -> None:
-        if step.step_index % TYPED_RECHECK_STEPS == 1 or not self._typed_subscribed:
-            self._typed_subscribed = [
-                (accel_pub.get_subscription_count() > 0, force_pub.get_subscription_count() > 0)
-                for accel_pub, _, force_pub, _ in self._wheel_publishers]
         if not any(accel or force for accel, force in self._typed_subscribed):
             return
         accel = step.result.hub_acceleration_m_per_s2.tolist()
