@@ -10,6 +10,7 @@ error, the node shuts down, exit code 1.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import enum
 import os
 import signal
@@ -19,7 +20,7 @@ import threading
 import time
 import traceback
 import weakref
-from typing import Callable, Iterator, Protocol, runtime_checkable
+from typing import Callable, Iterator, NoReturn, Protocol, runtime_checkable
 
 import rclpy
 import yaml
@@ -140,8 +141,9 @@ def run_node(
         argv: command line (default ``sys.argv``).
 
     Returns:
-        0 after a signal-initiated shutdown; 2 if the node could not be built because of its
-        configuration (one line ``<program>: error: <reason>`` on stderr).
+        2 if the node could not be built because of its configuration (one line
+        ``<program>: error: <reason>`` on stderr). Otherwise it ends the process once the node
+        is closed: 0 after a signal-initiated shutdown, 1 after a worker thread failed.
     """
     argv = sys.argv if argv is None else argv
     program = argv[0].rsplit('/', 1)[-1] if argv else 'railvib_ros'
@@ -175,12 +177,20 @@ def run_node(
     for timer in node.timers:  # nothing fires while the executor shuts down
         timer.cancel()
     executor.shutdown(timeout_sec=1.0)
-    # the executor's C++ side goes first, while its node and context are alive (its destructor
-    # after both has been seen to abort the process at exit, 1 run in ~50)
-    del executor
     node.destroy_node()
     rclpy.try_shutdown()
-    return EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK
+    _exit_now(EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK)
+
+
+def _exit_now(code: int) -> NoReturn:
+    """End the process with ``code`` once everything is closed and logged, without running
+    the executor's destructor: rclpy 9.1.2's EventsExecutor aborts the process in it now and
+    then (SIGABRT, ~1 SIGTERM'd simulator in 40 here, wherever it runs: at ``del`` or at
+    interpreter exit), which turned a clean stop into exit code -6."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    ctypes.CDLL(None).fflush(None)  # the C streams rcutils logs to
+    os._exit(code)
 
 
 def _init_rclpy(argv: list[str]) -> None:
