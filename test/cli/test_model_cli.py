@@ -90,7 +90,8 @@ def test_simulate_after_its_settling_is_the_steady_state_of_the_continuous_rail(
     truth, _ = steady_state_response(matrices, rail, table[:, 1] / speed_m_per_s)
     settled = table[:, 0] >= load_study().analysis_start_s
     error = table[settled, 2:10] - truth[settled]
-    assert np.sqrt(np.mean(error ** 2) / np.mean(truth[settled] ** 2)) < 0.005
+    # 0.3 %: twice what it is, below the 0.43 % of axles entering one by one
+    assert np.sqrt(np.mean(error ** 2) / np.mean(truth[settled] ** 2)) < 0.003
 
 
 def test_simulate_rejects_bad_input_with_one_line(tmp_path, capsys):
