@@ -1,10 +1,10 @@
 """Throughput probe: a 1 kHz wall-clock-locked publisher with the bag_recorder attached.
 
-For each case, starts ``bag_recorder`` (railvib_ros.graph_runner, own domain), then a publisher
-process that steps a 1 kHz loop on absolute ``perf_counter`` deadlines (catch-up when late,
-overruns counted) publishing (a) the aggregated step topic, or (b) the step topic plus the 16
-typed per-wheel topics. Prints achieved rate, lateness p50/p99, overruns, CPU % of both
-processes, and the messages per topic found in the bag against those published.
+For each case, starts ``bag_recorder`` (railvib_ros.harness.graph_runner, own domain), then a
+publisher process that steps a 1 kHz loop on absolute ``perf_counter`` deadlines (catch-up when
+late, overruns counted) publishing (a) the aggregated step topic, or (b) the step topic plus the 16
+typed per-wheel topics. Prints achieved rate, lateness p50/p99, overruns, CPU % of both processes,
+and the messages per topic found in the bag against those published.
 
 Usage: ``.venv/bin/python benchmarks/bench_dds.py [--seconds 10] [--cases events:step,...]``
 (case = ``<executor>:<payload>[:<sleep>]``, executor events|single, payload step|typed, sleep
@@ -22,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from railvib_ros import graph, step_record
+from railvib_ros.protocol import graph, step_record
 
 PERIOD_S = 1e-3
 SPIN_MARGIN_S = 200e-6
@@ -52,7 +52,7 @@ def run_publisher(seconds: float, typed: bool, hybrid: bool) -> None:
     from geometry_msgs.msg import AccelStamped, WrenchStamped
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-    from railvib_ros.graph_runner import wait_for_subscribers
+    from railvib_ros.harness.graph_runner import wait_for_subscribers
     from railvib_ros.nodes.common import STREAM_QOS
 
     rclpy.init()
@@ -125,7 +125,7 @@ def run_case(executor: str, payload: str, sleep: str, seconds: float, work: Path
     """Run one case; return its stats (publisher, recorder CPU, per-topic bag counts)."""
     from rosbags.highlevel import AnyReader
 
-    from railvib_ros.graph_runner import GraphRunner
+    from railvib_ros.harness.graph_runner import GraphRunner
 
     bag = work / f'bag_{executor}_{payload}_{sleep}'
     with GraphRunner(log_dir=work / f'logs_{executor}_{payload}_{sleep}') as runner:

@@ -33,12 +33,12 @@ from typing import Any
 import numpy as np
 from rosbags.highlevel import AnyReader
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import GraphRunner, Spinner, wait_until
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import GraphRunner, Spinner, wait_until
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.recording import recorded_counts, repair_bag
-from railvib_ros.step_record import decode_records
+from railvib_ros.protocol.step_record import decode_records
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
 CASES = ('none', TRACK, SIM, RECORDER)

@@ -1,9 +1,9 @@
 """Graph benchmark: track_irregularity -> vehicle_simulator -> bag_recorder over real DDS.
 
-Starts the three node executables with :class:`railvib_ros.graph_runner.GraphRunner` (own ROS
-domain): recorder, simulator, then the generator, which streams once both are ready
-(``wait_for_nodes``: matched with it and with each other, railvib_ros.readiness). A probe node
-in this process listens to ``/railvib/vehicle/status``. Stop is SIGINT through
+Starts the three node executables with :class:`railvib_ros.harness.graph_runner.GraphRunner` (own
+ROS domain): recorder, simulator, then the generator, which streams once both are ready
+(``wait_for_nodes``: matched with it and with each other, railvib_ros.protocol.readiness). A probe
+node in this process listens to ``/railvib/vehicle/status``. Stop is SIGINT through
 ``GraphRunner.stop()`` (reverse start order: generator, simulator, recorder); every exit
 code must be 0.
 
@@ -12,7 +12,7 @@ Cases (``--cases``, comma-separated):
 - ``rt`` / ``rt-typed``: ``pacing: realtime``, ``publish_per_wheel: true``, ``--seconds`` of
   track (default 60). The recorder records the default topics (step + irregularity), or all 17
   output topics plus the stream (``rt-typed``: ``record_typed_topics: true``).
-- ``ls<R>`` (e.g. ``ls5``; ``ls0``: as fast as flow control lets it, railvib_ros.flow):
+- ``ls<R>`` (e.g. ``ls5``; ``ls0``: as fast as flow control lets it, railvib_ros.protocol.flow):
   ``pacing: lockstep``, generator ``rate_scale: R``, ``--lockstep-track-s`` of track (default
   20), per-wheel topics published (to their subscribers), recorder on the default topics;
   ``ls<R>-typed``: the recorder on all 17 outputs too. Reports model seconds per wall second
@@ -47,8 +47,8 @@ from typing import Any
 
 import numpy as np
 
-from railvib_ros import graph
-from railvib_ros.step_record import decode_records, FIELD_COUNT
+from railvib_ros.protocol import graph
+from railvib_ros.protocol.step_record import decode_records, FIELD_COUNT
 
 SAMPLE_RATE_HZ = 1000.0  # one stream sample per 1 ms step (track preset)
 CONNECT_TIMEOUT_S = 30.0
@@ -162,7 +162,7 @@ class StatusProbe:
         """Subscribe and spin until :meth:`close`."""
         from std_msgs.msg import String
 
-        from railvib_ros.graph_runner import Spinner
+        from railvib_ros.harness.graph_runner import Spinner
 
         self.node.create_subscription(String, graph.STATUS_TOPIC, self._on_status, 10)
         self._spinner = Spinner(self.node, poll_s=0.05)
@@ -211,7 +211,7 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
     """Run one case in its own GraphRunner; return the measured figures."""
     import rclpy
 
-    from railvib_ros.graph_runner import GraphRunner, wait_until
+    from railvib_ros.harness.graph_runner import GraphRunner, wait_until
 
     run = next(k for k in range(1, 1000) if not (work / f'bag_{case.name}_{k}').exists())
     bag = work / f'bag_{case.name}_{run}'  # a case may be given more than once

@@ -24,11 +24,11 @@ from geometry_msgs.msg import AccelStamped, WrenchStamped
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import GraphRunner, wait_for_subscribers
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import GraphRunner, wait_for_subscribers
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS
-from railvib_ros.step_record import FIELD_COUNT, LAYOUT_LABEL
+from railvib_ros.protocol.step_record import FIELD_COUNT, LAYOUT_LABEL
 
 
 def _stamped(publisher, message, value_path: str) -> tuple:

@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import GraphRunner
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import GraphRunner
 
 SIM, TRACK = graph.SIMULATOR_NODE, graph.TRACK_NODE
 SUBSCRIBERS = ('depth10', 'sensor_data', 'depth5000')

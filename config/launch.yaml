@@ -1,5 +1,5 @@
 # Arguments of a run: `ros2 launch railvib_ros railvib.launch.py <name>:=<value>` (the launch
-# file's defaults); read by railvib_ros.graph.launch_defaults.
+# file's defaults); read by railvib_ros.protocol.graph.launch_defaults.
 namespace: ''            # namespace of the whole graph ('' = root); topics <namespace>/railvib/...
 vehicles: 1              # more than 1: car1..carN namespaces, one simulator + generator each,
                          # one after the other on the same rail

@@ -1,5 +1,5 @@
 # ROS 2 parameters of the railvib_ros nodes (standard `node_name: ros__parameters:` form).
-# Read by launch/railvib.launch.py and railvib_ros.graph_runner (through railvib_ros.graph).
+# Read by launch/railvib.launch.py and railvib_ros.harness.graph_runner (through railvib_ros.protocol.graph).
 bag_recorder:
   ros__parameters:
     bag_path: ''                  # bag directory to create; empty: rosbag2_<UTC time> in cwd

@@ -8,9 +8,9 @@ A graph with a node missing is no run: when any node exits, the launch shuts the
 (the recorder closes its bag); a node that failed (exit code not 0) makes ``ros2 launch``
 exit 1 with the node and its exit code in the log.
 
-The nodes, their namespaces and overrides come from :func:`railvib_ros.graph.full_run`, the
-description the demo, the benchmarks and the test harness (:mod:`railvib_ros.graph_runner`)
-start too.
+The nodes, their namespaces and overrides come from :func:`railvib_ros.protocol.graph.full_run`,
+the description the demo, the benchmarks and the test harness
+(:mod:`railvib_ros.harness.graph_runner`) start too.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from launch.events.process import ProcessExited
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 
 
 def _nodes(context: LaunchContext) -> list[Node]:
@@ -43,7 +43,8 @@ def _end_of_run(event: ProcessExited, context: LaunchContext) -> list[Shutdown]:
 
 
 def generate_launch_description() -> LaunchDescription:
-    """One argument per :data:`railvib_ros.graph.LAUNCH_SCHEMA` key, then the run's nodes."""
+    """One argument per :data:`railvib_ros.protocol.graph.LAUNCH_SCHEMA` key, then the run's
+    nodes."""
     defaults = graph.launch_defaults()
     return LaunchDescription([
         DeclareLaunchArgument(name, default_value=_text(defaults[name]),

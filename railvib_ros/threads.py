@@ -7,8 +7,8 @@ thread variables for BLAS libraries not loaded yet and, where threadpoolctl is i
 optional: it has no rosdep key), limits the ones already loaded. It is called by
 ``railvib_ros.nodes`` and ``railvib_ros.cli`` when they are imported — the packages of the
 executables — so that importing the core (``railvib_ros.model`` in a user's program,
-``railvib_ros.graph`` in a launch file) changes nothing process-wide. The core's whole runs
-(``VehicleSimulator.run``, ``run_batch``) take one thread themselves for their duration
+``railvib_ros.protocol.graph`` in a launch file) changes nothing process-wide. The core's whole
+runs (``VehicleSimulator.run``, ``run_batch``) take one thread themselves for their duration
 (:func:`one_blas_thread`) and give the caller's setting back.
 """
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Shared pytest fixtures: isolated ROS 2 graphs of node processes (railvib_ros.graph_runner)."""
+"""Shared pytest fixtures: isolated ROS 2 graphs of node processes
+(railvib_ros.harness.graph_runner)."""
 from __future__ import annotations
 
 import os
@@ -11,8 +12,8 @@ from typing import Iterator
 
 import pytest
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import CLIENT_NODE, GraphRunner
 from railvib_ros.threads import limit_blas_threads
 
 limit_blas_threads()  # as the nodes and the commands run the model

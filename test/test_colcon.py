@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.analysis.bag import read_step_records
-from railvib_ros.graph_runner import allocate_domain_id, graph_environment, wait_until
+from railvib_ros.harness.graph_runner import allocate_domain_id, graph_environment, wait_until
 from railvib_ros.recording import recorded_counts
 
 ROOT = Path(__file__).resolve().parents[1]

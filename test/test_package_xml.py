@@ -64,7 +64,7 @@ def test_the_tests_import_only_declared_dependencies():
 def test_importing_the_core_changes_nothing_process_wide():
     import subprocess
 
-    code = ('import os, railvib_ros.graph, railvib_ros.model.simulator; '
+    code = ('import os, railvib_ros.protocol.graph, railvib_ros.model.simulator; '
             'print(os.environ.get("OPENBLAS_NUM_THREADS"))')
     env = {k: v for k, v in __import__('os').environ.items() if not k.endswith('_NUM_THREADS')}
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

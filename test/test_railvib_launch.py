@@ -33,7 +33,7 @@ import launch_testing.asserts  # noqa: E402
 from ament_index_python.packages import get_package_share_directory  # noqa: E402
 from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
 
-from railvib_ros import graph  # noqa: E402
+from railvib_ros.protocol import graph  # noqa: E402
 from railvib_ros.analysis.bag import read_step_records  # noqa: E402
 from railvib_ros.model.presets import load_vehicle_config  # noqa: E402
 
@@ -64,7 +64,7 @@ class TestTheGraphStreams(unittest.TestCase):
         from std_msgs.msg import Float64MultiArray
 
         from railvib_ros.nodes.common import STREAM_QOS
-        from railvib_ros.step_record import decode_records
+        from railvib_ros.protocol.step_record import decode_records
 
         rclpy.init()
         try:

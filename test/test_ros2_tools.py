@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 import yaml
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.analysis.bag import read_step_records
-from railvib_ros.graph_runner import allocate_domain_id, graph_environment, wait_until
+from railvib_ros.harness.graph_runner import allocate_domain_id, graph_environment, wait_until
 from railvib_ros.recording import recorded_counts
 
 NODE_NAMES = (graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE)

@@ -2,7 +2,7 @@
 
 Works on bags written by our recorder and by ``ros2 bag record`` of the step topic, or of the
 step-batch topic: messages are std_msgs/msg/Float64MultiArray carrying
-:data:`railvib_ros.step_record.STEP_FIELDS`, one record or a batch of them per message.
+:data:`railvib_ros.protocol.step_record.STEP_FIELDS`, one record or a batch of them per message.
 Records are returned run by run, each run in receive order (:func:`read_step_rows`); a run
 is split into segments where Ks3 (field ``elastic_layer_stiffness_n_per_m``) changes, the
 stream segment changes or the step index goes back (simulator restart); a ramped change
@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from railvib_ros.errors import InputFileError
-from railvib_ros.graph import STEP_TOPIC, TOPIC_TYPES
-from railvib_ros.step_record import (
+from railvib_ros.protocol.graph import STEP_TOPIC, TOPIC_TYPES
+from railvib_ros.protocol.step_record import (
     BATCH_LABEL, decode_records, FIELD_COUNT, KNOWN_LABELS, LAYOUT_LABEL, STEP_FIELDS,
     StepRecords)
 

@@ -4,7 +4,7 @@ Example::
 
     analyze run_bag --output-dir run_analysis
 
-Reads the step records (std_msgs/Float64MultiArray, layout railvib_ros.step_record) of
+Reads the step records (std_msgs/Float64MultiArray, layout railvib_ros.protocol.step_record) of
 ``--topic`` (default /railvib/vehicle/step) from a rosbag2 bag directory or file (sqlite3 or
 MCAP), splits the run where Ks3 changed (or the simulator restarted), and writes
 ``<output-dir>/analysis_metrics.csv`` — one row per segment per wheel: ``segment, start_s,
@@ -38,7 +38,7 @@ from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.recording import repair_bag
-from railvib_ros.step_record import StepRecords
+from railvib_ros.protocol.step_record import StepRecords
 
 __all__ = ['build_parser', 'CSV_COLUMNS', 'main', 'PROG', 'SEGMENT_KEYS', 'segment_rows']
 

@@ -2,12 +2,12 @@
 the bag.
 
 Starts bag_recorder, vehicle_simulator (real time) and track_irregularity as separate
-processes in an isolated ROS domain (railvib_ros.graph_runner), streams ``duration_s`` of
+processes in an isolated ROS domain (railvib_ros.harness.graph_runner), streams ``duration_s`` of
 track, sets ``elastic_layer_stiffness_n_per_m`` through the simulator's parameter service
 half-way, stops everything with SIGINT and analyses the bag (railvib_ros.cli.analyze): one
 summary line per wheel and Ks3 segment, a CSV and a time-history PNG. With ``--vehicles N`` a
-train of N cars (railvib_ros.graph.full_run: car1..carN, one recorder, one bag), Ks3 set on
-every car, each car analysed. Defaults come from ``config/demo.yaml``.
+train of N cars (railvib_ros.protocol.graph.full_run: car1..carN, one recorder, one bag), Ks3 set
+on every car, each car analysed. Defaults come from ``config/demo.yaml``.
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Sequence
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.cli import analyze
 from railvib_ros.cli.common import run_cli
 from railvib_ros.config import config_path, Field, load_yaml, positive, validate
@@ -46,7 +46,7 @@ def _status_watcher(context, namespaces: list[str]):
     import rclpy
     from std_msgs.msg import String
 
-    from railvib_ros.graph_runner import Spinner
+    from railvib_ros.harness.graph_runner import Spinner
 
     node = rclpy.create_node('railvib_demo', context=context)
     latest: dict[str, dict] = {namespace: {} for namespace in namespaces}
@@ -62,7 +62,7 @@ def _steps_done(latest: dict[str, dict]) -> int:
 
 
 def _wait_for_steps(latest: dict[str, dict], steps: int, runner, timeout_s: float) -> None:
-    from railvib_ros.graph_runner import wait_until
+    from railvib_ros.harness.graph_runner import wait_until
 
     def reached() -> bool:
         for name, node in runner.nodes.items():
@@ -79,7 +79,7 @@ def _wait_for_steps(latest: dict[str, dict], steps: int, runner, timeout_s: floa
 
 
 def _run(arguments: argparse.Namespace) -> int:
-    from railvib_ros.graph_runner import GraphRunner, set_parameters
+    from railvib_ros.harness.graph_runner import GraphRunner, set_parameters
     from railvib_ros.nodes.vehicle_simulator import STIFFNESS
 
     settings = validate(load_yaml(config_path('demo.yaml')), DEMO_SCHEMA,
@@ -103,7 +103,7 @@ def _run(arguments: argparse.Namespace) -> int:
         latest, watcher = _status_watcher(context, cars)
         with watcher:
             # real-time pacing, from nodes.yaml; the stream starts once the simulator and the
-            # recorder are matched to it and to each other (railvib_ros.readiness)
+            # recorder are matched to it and to each other (railvib_ros.protocol.readiness)
             runner.start_run(run, overrides={
                 graph.RECORDER_NODE: {'record_typed_topics': settings['record_typed_topics']},
                 graph.TRACK_NODE: {'duration_s': duration_s}})

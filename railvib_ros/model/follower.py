@@ -1,8 +1,8 @@
 """The vehicle on a stream of front-axle samples, segment by segment (no ROS).
 
 :class:`TrackFollower` maps the samples to the wheels (:class:`WheelInputBuffer`) and steps the
-simulator on them. A stream is a sequence of *segments* (:mod:`railvib_ros.stream` says when a
-new one begins: a restarted generator, a stream that moved): on each the vehicle starts at
+simulator on them. A stream is a sequence of *segments* (:mod:`railvib_ros.protocol.stream` says
+when a new one begins: a restarted generator, a stream that moved): on each the vehicle starts at
 rest in static equilibrium on the segment's first rail heights, level behind them, so a
 restart never reaches the model as a rail step. A vehicle at rest on a rail in motion (heights
 and slopes that are not 0) would still start with an impact, so such a segment's rail is faded

@@ -378,14 +378,14 @@ def log_at_exit(node: Node, message: str) -> None:
 
 
 class ProgressListener:
-    """The consumers' progress reports (railvib_ros.flow) a node paces itself to: the book of
-    the latest reports and an event set when one arrives (to wake a waiting worker thread)."""
+    """The consumers' progress reports (railvib_ros.protocol.flow) a node paces itself to: the book
+    of the latest reports and an event set when one arrives (to wake a waiting worker thread)."""
 
     def __init__(self, node: Node) -> None:
         from std_msgs.msg import String
 
-        from railvib_ros import graph
-        from railvib_ros.flow import ProgressBook
+        from railvib_ros.protocol import graph
+        from railvib_ros.protocol.flow import ProgressBook
 
         self.book = ProgressBook()
         self.moved = threading.Event()

@@ -1,4 +1,4 @@
-"""``/diagnostics``: a node's health (railvib_ros.health) as diagnostic_msgs, for
+"""``/diagnostics``: a node's health (railvib_ros.protocol.health) as diagnostic_msgs, for
 ``rqt_robot_monitor`` and ``diagnostic_aggregator``."""
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Header
 
-from railvib_ros import graph
-from railvib_ros.health import Health
+from railvib_ros.protocol import graph
+from railvib_ros.protocol.health import Health
 
 __all__ = ['DiagnosticsPublisher']
 

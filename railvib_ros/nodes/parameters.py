@@ -15,7 +15,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.config import at_least, at_most, coerce, load_yaml, one_of
 from railvib_ros.errors import ConfigError
 

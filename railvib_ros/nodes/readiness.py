@@ -1,8 +1,8 @@
-"""ROS side of the start-up handshake (:mod:`railvib_ros.readiness`): report and wait.
+"""ROS side of the start-up handshake (:mod:`railvib_ros.protocol.readiness`): report and wait.
 
 :class:`ReadinessReporter` makes any node publish what it is matched with on the latched
-:data:`railvib_ros.graph.READY_TOPIC`; :class:`ReadinessGate` tells the streamer which of the
-nodes it waits for are not ready yet. A test's own rclpy node can join the handshake with a
+:data:`railvib_ros.protocol.graph.READY_TOPIC`; :class:`ReadinessGate` tells the streamer which of
+the nodes it waits for are not ready yet. A test's own rclpy node can join the handshake with a
 reporter and be waited for like the graph's nodes.
 """
 from __future__ import annotations
@@ -14,9 +14,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.nodes.common import LATCHED_QOS, quiet_at_shutdown
-from railvib_ros.readiness import endpoint_name, matched_peers, missing_links, ReadyReport
+from railvib_ros.protocol.readiness import endpoint_name, matched_peers, missing_links, ReadyReport
 
 __all__ = ['READY_QOS', 'ReadinessGate', 'ReadinessReporter']
 

@@ -9,8 +9,8 @@ closes the bag (index and ``metadata.yaml`` written) and logs the per-topic mess
 The bag is written crash-safe (:class:`railvib_ros.recording.CrashSafeWriter`): every
 ``checkpoint_period_s`` of wall time what was received is put on disk and ``metadata.yaml`` kept
 current, so after a kill -9 ``bag_repair`` (or ``analyze --repair``) recovers all but the last
-checkpoint period. For flow control (:mod:`railvib_ros.flow`) it reports, for every step topic,
-the run id and step index of the last record received, and for every per-wheel topic the
+checkpoint period. For flow control (:mod:`railvib_ros.protocol.flow`) it reports, for every step
+topic, the run id and step index of the last record received, and for every per-wheel topic the
 stamp of the last message: a lock-step simulator never gets more than ``OUTPUT_WINDOW_STEPS``
 ahead of it on any of them, so a slow recorder slows the run instead of losing messages.
 
@@ -22,8 +22,9 @@ times real time would otherwise be the recorder's speed).
 
 Parameters (all read-only, from ``config/nodes.yaml`` section ``bag_recorder``):
     bag_path (string): bag directory to create; empty → ``rosbag2_<UTC time>`` in the cwd.
-    topics (string[]): topics to record; every one a topic of railvib_ros.graph, relative (in the
-        recorder's namespace, through remaps) or resolved (``/car2/railvib/vehicle/step``).
+    topics (string[]): topics to record; every one a topic of railvib_ros.protocol.graph,
+        relative (in the recorder's namespace, through remaps) or resolved
+        (``/car2/railvib/vehicle/step``).
     record_typed_topics (bool): also record the 16 per-wheel typed topics.
     step_records_from (string): ``step_batch`` (the records of a step topic from its batches)
         or ``step`` (the step topic's own messages).
@@ -47,20 +48,21 @@ from rosbags.rosbag2 import WriterError
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import Float64MultiArray, String
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.errors import ConfigError
-from railvib_ros.flow import recorder_report, REPORT_PERIOD_S
+from railvib_ros.protocol.flow import recorder_report, REPORT_PERIOD_S
 from railvib_ros.nodes.common import (
     ExecutorKind, LATCHED_QOS, log_at_exit, quiet_at_shutdown, run_node, STREAM_QOS,
     throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
-from railvib_ros.health import recorder_health
+from railvib_ros.protocol.health import recorder_health
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.nodes.serialized import header_stamp_ns, step_record_message
 from railvib_ros.recording import CrashSafeWriter, STORAGES
-from railvib_ros.step_record import BATCH_LABEL, FIELD_COUNT, LAYOUT_LABEL, run_and_step_of
+from railvib_ros.protocol.step_record import (
+    BATCH_LABEL, FIELD_COUNT, LAYOUT_LABEL, run_and_step_of)
 
 __all__ = ['BagRecorder', 'DIAGNOSTICS_PERIOD_S', 'EXECUTORS', 'main', 'message_class', 'SPECS']
 
@@ -147,7 +149,7 @@ class BagRecorder(Node):
         qos = QoSProfile(history=STREAM_QOS.history, depth=depth,
                          reliability=STREAM_QOS.reliability, durability=STREAM_QOS.durability)
         # a latched topic's last message is recorded whenever the recorder started
-        # flow control (railvib_ros.flow): how far each step topic's records have come in
+        # flow control (railvib_ros.protocol.flow): how far each step topic's records have come in
         self._last_steps: dict[str, tuple[int, int]] = {}
         self._last_stamps: dict[str, int] = {}     # and the per-wheel outputs' stamps (ns)
         self._reported_at = 0.0

@@ -120,12 +120,13 @@ def header_stamp_ns(serialized: bytes) -> int:
 
 
 def step_record_message() -> tuple[SerializedMessage, np.ndarray]:
-    """The step topic's message (one record, layout :data:`railvib_ros.step_record.LAYOUT_LABEL`)
+    """The step topic's message (one record, layout
+    :data:`railvib_ros.protocol.step_record.LAYOUT_LABEL`)
     serialized once, and the writable view of its record: what is written to the view is in
     :meth:`SerializedMessage.serialized`."""
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-    from railvib_ros.step_record import FIELD_COUNT, LAYOUT_LABEL
+    from railvib_ros.protocol.step_record import FIELD_COUNT, LAYOUT_LABEL
 
     message = Float64MultiArray()
     message.layout.dim = [

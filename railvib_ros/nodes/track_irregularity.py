@@ -2,13 +2,14 @@
 
 The profile comes from a preset of ``config/track.yaml``, with the node's parameters
 overriding its seed, speed, sample rate, band and scaling. Chunks follow the layout of
-:mod:`railvib_ros.stream`; they are published at most ``lead_s`` of track ahead of the
-slowest simulator that reports consuming them (:mod:`railvib_ros.flow`), and, unless
+:mod:`railvib_ros.protocol.stream`; they are published at most ``lead_s`` of track ahead of the
+slowest simulator that reports consuming them (:mod:`railvib_ros.protocol.flow`), and, unless
 ``rate_scale`` is 0, no faster than ``rate_scale`` times real time (``lead_s`` ahead of that
 wall-clock schedule): a real-time consumer never waits, a lock-step one gets the stream as
 fast as it takes it and none is ever flooded. At ``rate_scale`` 0 the chunks have
 ``unpaced_chunk_samples`` samples (per-message costs would bound such a run).
-Streaming starts when every node of ``wait_for_nodes`` is ready (:mod:`railvib_ros.readiness`):
+Streaming starts when every node of ``wait_for_nodes`` is ready
+(:mod:`railvib_ros.protocol.readiness`):
 its subscription matched with this publisher both ways, and its own outputs matched with every
 other waited-for node that subscribes to them; until then the node logs what it waits for.
 """
@@ -26,9 +27,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.errors import ConfigError, ParameterRangeError
-from railvib_ros.health import generator_health
+from railvib_ros.protocol.health import generator_health
 from railvib_ros.nodes.common import (
     ProgressListener, quiet_at_shutdown, run_node, run_until_shutdown, stream_publisher,
     throttled_warning)
@@ -36,7 +37,7 @@ from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessGate
-from railvib_ros.stream import chunk_layout, encode_chunk
+from railvib_ros.protocol.stream import chunk_layout, encode_chunk
 from railvib_ros.track.defects import defect_from_text
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer, ScalingMode
@@ -64,7 +65,7 @@ SPECS = (
     ParameterSpec('duration_s', float, 'stop streaming after this much track time (s; 0 = '
                   'never)', low=0.0, high=1.0e9),
     ParameterSpec('wait_for_nodes', list, 'start streaming once these nodes are ready (matched '
-                  'both ways, see railvib_ros.readiness); [] = at once'),
+                  'both ways, see railvib_ros.protocol.readiness); [] = at once'),
     ParameterSpec('defects', list, 'local rail defects added to the preset\'s, each "dipped_joint '
                   'position_m=… total_angle_rad=… length_m=…" or "dip position_m=… depth_m=… '
                   'length_m=…" [rail=left|right] (railvib_ros.track.defects)'),
@@ -145,7 +146,8 @@ class TrackIrregularityNode(Node):
         self._publisher = stream_publisher(self, Float64MultiArray,
                                            graph.relative(graph.IRREGULARITY_TOPIC))
         self._gate = ReadinessGate(self, [self._publisher], values['wait_for_nodes'] or ())
-        # the consumers' progress (railvib_ros.flow): never more than the lead ahead of them
+        # the consumers' progress (railvib_ros.protocol.flow): never more than the lead ahead of
+        # them
         self._progress = ProgressListener(self)
         self._window = max(self._lead_samples, 2 * self._chunk)
         self._sent_at = 0.0

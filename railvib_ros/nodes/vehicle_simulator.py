@@ -33,9 +33,9 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.errors import ConfigError, ParameterRangeError
-from railvib_ros.flow import OUTPUT_WINDOW_STEPS, REPEAT_S, REPORT_PERIOD_S, \
+from railvib_ros.protocol.flow import OUTPUT_WINDOW_STEPS, REPEAT_S, REPORT_PERIOD_S, \
     simulator_report
 from railvib_ros.model.assembly import WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
@@ -49,14 +49,14 @@ from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of, ParameterSpec,
     refuse_unknown_parameters)
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
-from railvib_ros.pacing import RealTimeSchedule
+from railvib_ros.runtime.pacing import RealTimeSchedule
 from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
-from railvib_ros.health import simulator_health
-from railvib_ros.transient import TransientWatch
+from railvib_ros.protocol.health import simulator_health
+from railvib_ros.runtime.transient import TransientWatch
 from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS, step_record_message
-from railvib_ros.step_record import (
+from railvib_ros.protocol.step_record import (
     BATCH_LABEL, encode_record, FIELD_COUNT, LAYOUT_JSON, LAYOUT_LABEL)
-from railvib_ros.stream import StreamMonitor, Verdict
+from railvib_ros.protocol.stream import StreamMonitor, Verdict
 from railvib_ros.track.defects import wheel_flat_from_text
 
 __all__ = ['DAMPING', 'LIVE_SPECS', 'LOCKSTEP_BATCH_STEPS', 'LoopCounters', 'main',
@@ -109,8 +109,8 @@ SPECS = (
     ParameterSpec('max_bridge_s', float, 'longest gap in the stream (s of samples) bridged '
                   'smoothly; a longer one begins a new segment', low=0.0, high=1.0),
     ParameterSpec('wait_for_nodes', list, 'take the first step once these nodes are matched '
-                  'with the outputs both ways (railvib_ros.readiness): a simulator started '
-                  'into a running stream loses no step to a late match; [] = at once'),
+                  'with the outputs both ways (railvib_ros.protocol.readiness): a simulator '
+                  'started into a running stream loses no step to a late match; [] = at once'),
     ParameterSpec('wheel_flats', list, 'wheel flats, each "<wheel> length_m=… [start_m=…]" (a '
                   'fresh flat, a chord) or "… shape=rounded [depth_m=…]" (a worn one; '
                   'railvib_ros.track.defects)'),
@@ -297,7 +297,7 @@ class VehicleSimulatorNode(Node):
                                        self._wheel_publishers[-1][2].topic_name]
 
     def _make_flow_control(self) -> None:
-        # railvib_ros.flow: report the stream samples taken (the generator paces to them);
+        # railvib_ros.protocol.flow: report the stream samples taken (the generator paces to them);
         # in lock-step wait for the recorders of our records
         self._progress_publisher = self.create_publisher(String, graph.PROGRESS_TOPIC, 10)
         self._reported: tuple[str, int] | None = None

@@ -8,7 +8,7 @@ import pytest
 
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
+from railvib_ros.protocol.step_record import encode_record, FIELD_COUNT, FIELDS_LABEL
 
 TOPIC = '/railvib/vehicle/step'
 KS3_STEPS = ((2.0e6, 400), (3.0e6, 350))   # (Ks3 N/m, steps): one change at step 400

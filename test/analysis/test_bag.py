@@ -6,7 +6,7 @@ import pytest
 
 from railvib_ros.analysis.bag import output_step_s, read_step_records, read_step_rows, segments
 from railvib_ros.errors import InputFileError
-from railvib_ros.step_record import decode_records, FIELD_COUNT, STEP_FIELDS
+from railvib_ros.protocol.step_record import decode_records, FIELD_COUNT, STEP_FIELDS
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

@@ -14,7 +14,8 @@ from railvib_ros.cli.analyze import main, segment_rows
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.step_record import decode_records, encode_record, FIELD_COUNT, FIELDS_LABEL
+from railvib_ros.protocol.step_record import (
+    decode_records, encode_record, FIELD_COUNT, FIELDS_LABEL)
 
 TOPIC = '/railvib/vehicle/step'
 # the first analysis_start_s (study.yaml, 1 s) of a stream segment is its settling time

@@ -12,8 +12,8 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import Float64MultiArray, String
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import Spinner, wait_until
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import Spinner, wait_until
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.simulator import RunResult, VehicleSimulator

@@ -17,9 +17,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.nodes.common import CLOCK_QOS
-from railvib_ros.step_record import decode_records
+from railvib_ros.protocol.step_record import decode_records
 
 SIM = graph.SIMULATOR_NODE
 TRACK = graph.TRACK_NODE

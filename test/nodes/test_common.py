@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import allocate_domain_id, graph_environment, resolve_command
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import allocate_domain_id, graph_environment, resolve_command
 
 BROKEN_WORKER = '''
 import threading

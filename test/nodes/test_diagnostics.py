@@ -7,8 +7,8 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import CLIENT_NODE
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import CLIENT_NODE
 from railvib_ros.nodes.common import STREAM_QOS
 
 SIM, TRACK = graph.SIMULATOR_NODE, graph.TRACK_NODE

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.analysis.bag import read_step_records
 from railvib_ros.cli import analyze, bag_repair
-from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner, wait_until
+from railvib_ros.harness.graph_runner import CLIENT_NODE, GraphRunner, wait_until
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
 START_RUNS = 10  # per start order
@@ -37,8 +37,8 @@ def _first_stream_sample(bag: Path) -> list[int]:
                          ids='-'.join)
 def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(
         tmp_path, order, recorded_counts):
-    # the handshake (railvib_ros.readiness): the generator streams once the simulator and the
-    # recorder are matched with it and with each other, whoever starts first
+    # the handshake (railvib_ros.protocol.readiness): the generator streams once the simulator and
+    # the recorder are matched with it and with each other, whoever starts first
     full_run = graph.full_run_parameters()
     parameters = {RECORDER: {}, SIM: full_run[SIM],
                   TRACK: {'duration_s': STREAM_S, **full_run[TRACK]}}

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.analysis.bag import read_step_records
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
@@ -46,7 +46,7 @@ def test_a_remapped_topic_is_recorded_under_its_new_name(graph_runner, ros_node,
     from std_msgs.msg import Float64MultiArray
     from rosbags.highlevel import AnyReader
 
-    from railvib_ros.graph_runner import wait_for_subscribers
+    from railvib_ros.harness.graph_runner import wait_for_subscribers
     from railvib_ros.nodes.common import STREAM_QOS
 
     bag = tmp_path / 'bag'

@@ -9,8 +9,8 @@ from geometry_msgs.msg import AccelStamped
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from railvib_ros import graph, step_record, stream
-from railvib_ros.graph_runner import (
+from railvib_ros.protocol import graph, step_record, stream
+from railvib_ros.harness.graph_runner import (
     GraphRunner, set_parameters, wait_for_node, wait_for_subscribers)
 from railvib_ros.nodes.common import STREAM_QOS
 

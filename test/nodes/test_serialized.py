@@ -12,7 +12,7 @@ from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS
-from railvib_ros.step_record import FIELD_COUNT, LAYOUT_LABEL
+from railvib_ros.protocol.step_record import FIELD_COUNT, LAYOUT_LABEL
 
 
 @pytest.mark.parametrize(('message_type', 'value_path'), [

@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 from std_msgs.msg import Float64MultiArray
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import CLIENT_NODE, GraphRunner, Spinner, wait_until
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import CLIENT_NODE, GraphRunner, Spinner, wait_until
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.nodes.parameters import node_defaults
-from railvib_ros.stream import FIELDS_LABEL, SAMPLES_LABEL
+from railvib_ros.protocol.stream import FIELDS_LABEL, SAMPLES_LABEL
 from railvib_ros.track.defects import IsolatedDip
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer

@@ -14,17 +14,17 @@ from rosbags.highlevel import AnyReader
 from geometry_msgs.msg import AccelStamped
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-from railvib_ros import graph
-from railvib_ros.flow import OUTPUT_WINDOW_STEPS, recorder_report
+from railvib_ros.protocol import graph
+from railvib_ros.protocol.flow import OUTPUT_WINDOW_STEPS, recorder_report
 from railvib_ros.analysis.bag import read_step_records, read_step_rows
-from railvib_ros.graph_runner import CLIENT_NODE, wait_for_node, wait_for_subscribers
+from railvib_ros.harness.graph_runner import CLIENT_NODE, wait_for_node, wait_for_subscribers
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.nodes.parameters import node_defaults
-from railvib_ros.step_record import decode_records, STEP_FIELDS
+from railvib_ros.protocol.step_record import decode_records, STEP_FIELDS
 from railvib_ros.nodes.vehicle_simulator import LOCKSTEP_BATCH_STEPS
-from railvib_ros.stream import chunk_layout, encode_chunk
+from railvib_ros.protocol.stream import chunk_layout, encode_chunk
 
 SIM = graph.SIMULATOR_NODE
 TRACK = graph.TRACK_NODE
@@ -64,7 +64,7 @@ def test_lockstep_outputs_equal_the_offline_core(graph_runner, probe, offline, s
 def test_lockstep_as_fast_as_it_goes_never_drops_and_equals_the_offline_core(
         graph_runner, probe, offline, tmp_path, recorded_counts):
     # rate_scale 0: the generator is paced only by the simulator's progress reports, the
-    # simulator by the recorder's (railvib_ros.flow); 10 s of track
+    # simulator by the recorder's (railvib_ros.protocol.flow); 10 s of track
     bag = tmp_path / 'bag'
     samples = 10_000
     graph_runner.start_run(graph.full_run(bag_path=str(bag)), overrides={
@@ -127,8 +127,8 @@ def test_lockstep_with_every_output_recorded_loses_no_per_wheel_message(
 
 
 def test_lockstep_waits_for_a_recorder_behind_on_a_per_wheel_topic(graph_runner, probe):
-    # a consumer that reports (railvib_ros.flow) having received step 1 of a per-wheel topic
-    # and no further holds the run OUTPUT_WINDOW_STEPS after it; when it moves on, so does
+    # a consumer that reports (railvib_ros.protocol.flow) having received step 1 of a per-wheel
+    # topic and no further holds the run OUTPUT_WINDOW_STEPS after it; when it moves on, so does
     # the run
     topic = graph.hub_acceleration_topic(graph.WHEELS[0])
     probe.node.create_subscription(AccelStamped, topic, lambda message: None, STREAM_QOS)
@@ -502,7 +502,7 @@ def test_a_recorded_step_costs_under_400_bytes_and_the_bag_describes_it(
         graph_runner, probe, tmp_path, recorded_counts):
     import json
 
-    from railvib_ros.step_record import LAYOUT_LABEL, STEP_FIELDS
+    from railvib_ros.protocol.step_record import LAYOUT_LABEL, STEP_FIELDS
 
     bag = tmp_path / 'bag'
     graph_runner.start(graph.RECORDER_NODE, parameters={'bag_path': str(bag), 'topics': [

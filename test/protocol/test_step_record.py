@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from railvib_ros.model.simulator import StepResult
-from railvib_ros.step_record import decode_records, encode_record, FIELD_COUNT, STEP_FIELDS
+from railvib_ros.protocol.step_record import (
+    decode_records, encode_record, FIELD_COUNT, STEP_FIELDS)
 
 
 def test_record_round_trip():

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railvib_ros.stream import chunk_layout, encode_chunk, StreamMonitor, Verdict
+from railvib_ros.protocol.stream import chunk_layout, encode_chunk, StreamMonitor, Verdict
 
 SPACING_M = 0.02
 RATE_HZ = 1000.0

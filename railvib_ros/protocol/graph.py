@@ -1,7 +1,7 @@
 """The one description of the railvib_ros ROS 2 graph: nodes, executables, topics, layouts.
 
 The launch file (``launch/railvib.launch.py``), the demo runner and the test harness
-(:mod:`railvib_ros.graph_runner`) all read this module, so node names, executables, the
+(:mod:`railvib_ros.harness.graph_runner`) all read this module, so node names, executables, the
 parameters file and topic names cannot drift apart. It imports no ROS package (QoS profiles
 are in :mod:`railvib_ros.nodes.common`).
 """
@@ -44,21 +44,22 @@ CLOCK_TOPIC = '/clock'
 STATUS_TOPIC = '/railvib/vehicle/status'
 STEP_BATCH_TOPIC = '/railvib/vehicle/step_batch'
 """Optional (simulator ``batch_steps``): n step records per message, for high-rate consumers
-(layout: railvib_ros.step_record.BATCH_LABEL)."""
+(layout: railvib_ros.protocol.step_record.BATCH_LABEL)."""
 STEP_LAYOUT_TOPIC = '/railvib/vehicle/step_layout'
-"""The step record's field names (railvib_ros.step_record.LAYOUT_JSON), latched."""
+"""The step record's field names (railvib_ros.protocol.step_record.LAYOUT_JSON), latched."""
 READY_TOPIC = '/railvib/ready'
-"""Latched start-up handshake reports (railvib_ros.readiness), JSON in std_msgs/String: one
-topic for the whole domain, the reports name their nodes in full."""
+"""Latched start-up handshake reports (railvib_ros.protocol.readiness), JSON in std_msgs/String:
+one topic for the whole domain, the reports name their nodes in full."""
 PROGRESS_TOPIC = '/railvib/progress'
-"""Flow control (railvib_ros.flow): consumers' progress reports, JSON in std_msgs/String; one
-topic for the domain, the reports name their nodes, streams and topics in full."""
+"""Flow control (railvib_ros.protocol.flow): consumers' progress reports, JSON in std_msgs/String;
+one topic for the domain, the reports name their nodes, streams and topics in full."""
 DIAGNOSTICS_TOPIC = '/diagnostics'
-"""Each node's health (railvib_ros.health) as diagnostic_msgs/DiagnosticArray, once a second."""
+"""Each node's health (railvib_ros.protocol.health) as diagnostic_msgs/DiagnosticArray, once a
+second."""
 
 # The names here are those in the root namespace; the nodes use them relative (relative()), so
 # a namespaced node's topics are <namespace>/railvib/... Message layouts: the irregularity chunk
-# in railvib_ros.stream, the aggregated step record in railvib_ros.step_record.
+# in railvib_ros.protocol.stream, the aggregated step record in railvib_ros.protocol.step_record.
 
 FLOAT64_MULTI_ARRAY = 'std_msgs/msg/Float64MultiArray'
 ACCEL_STAMPED = 'geometry_msgs/msg/AccelStamped'
@@ -182,7 +183,7 @@ NODES: dict[str, NodeSpec] = {
                  module='railvib_ros.nodes.recorder'),
     )
 }
-"""The graph's nodes by name. They may start in any order (railvib_ros.readiness)."""
+"""The graph's nodes by name. They may start in any order (railvib_ros.protocol.readiness)."""
 
 LAUNCH_SCHEMA = {
     'namespace': Field(str, description='namespace of the whole graph ("" = the root)'),
@@ -235,7 +236,7 @@ def launch_arguments(given: Mapping[str, str]) -> dict[str, Any]:
 
 
 def full_run(**arguments: Any) -> list[LaunchedNode]:
-    """The nodes of a run, in start order (any order works, railvib_ros.readiness).
+    """The nodes of a run, in start order (any order works, railvib_ros.protocol.readiness).
 
     ``arguments`` are those of :data:`LAUNCH_SCHEMA` but ``params_file`` (the caller starts the
     nodes with that file; the overrides returned are on top of it); the others default to

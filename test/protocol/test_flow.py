@@ -1,10 +1,10 @@
-"""Flow-control reports (railvib_ros.flow): who holds the graph back, and for how long."""
+"""Flow-control reports (railvib_ros.protocol.flow): who holds the graph back, and for how long."""
 from __future__ import annotations
 
 import numpy as np
 
-from railvib_ros.flow import FRESH_S, ProgressBook, recorder_report, simulator_report
-from railvib_ros.step_record import encode_record, FIELD_COUNT, run_and_step_of
+from railvib_ros.protocol.flow import FRESH_S, ProgressBook, recorder_report, simulator_report
+from railvib_ros.protocol.step_record import encode_record, FIELD_COUNT, run_and_step_of
 
 
 def test_the_slowest_fresh_simulator_on_the_stream_paces_the_generator():
@@ -59,7 +59,7 @@ def test_run_and_step_are_read_from_the_serialised_record():
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
     from railvib_ros.model.simulator import StepResult
-    from railvib_ros.step_record import LAYOUT_LABEL
+    from railvib_ros.protocol.step_record import LAYOUT_LABEL
 
     record = np.zeros(FIELD_COUNT)
     result = StepResult(time_s=0.5, step_index=500, hub_acceleration_m_per_s2=np.ones(8),
@@ -78,7 +78,7 @@ def test_the_book_takes_reports_while_another_thread_asks():
     import sys
     import threading
 
-    from railvib_ros.flow import ProgressBook, recorder_report, simulator_report
+    from railvib_ros.protocol.flow import ProgressBook, recorder_report, simulator_report
 
     book = ProgressBook()
     errors: list[BaseException] = []

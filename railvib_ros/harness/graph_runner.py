@@ -24,7 +24,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 
 if TYPE_CHECKING:  # rclpy is imported where it is used: the module loads without a ROS install
     from rcl_interfaces.msg import SetParametersResult
@@ -175,7 +175,8 @@ class GraphRunner:
     """Start graph nodes as processes in a leased domain; stop them with SIGINT.
 
     Use as a context manager; leaving it stops the nodes, shuts down client contexts and
-    releases the domain. ``params_file`` defaults to :func:`railvib_ros.graph.parameters_file`.
+    releases the domain. ``params_file`` defaults to
+    :func:`railvib_ros.protocol.graph.parameters_file`.
     """
 
     log_dir: Path
@@ -200,7 +201,7 @@ class GraphRunner:
         """Start node ``name`` with the parameters file plus ``-p`` overrides.
 
         Args:
-            name: a node of :data:`railvib_ros.graph.NODES`.
+            name: a node of :data:`railvib_ros.protocol.graph.NODES`.
             parameters: overrides, values encoded as JSON (a subset of YAML).
             ros_args: further ROS arguments appended after ``--ros-args``.
             namespace: the node's namespace (``/car2``); its topics are then ``/car2/railvib/…``.
@@ -244,8 +245,9 @@ class GraphRunner:
 
     def start_run(self, nodes: Sequence[graph.LaunchedNode], *,
                   overrides: Mapping[str, Mapping[str, Any]] | None = None) -> None:
-        """Start the nodes of a run (:func:`railvib_ros.graph.full_run`) as the launch file
-        does; ``overrides`` by node name go on top of each node's parameters (every vehicle's).
+        """Start the nodes of a run (:func:`railvib_ros.protocol.graph.full_run`) as the launch
+        file does; ``overrides`` by node name go on top of each node's parameters (every
+        vehicle's).
         """
         for node in nodes:
             self.start(node.name, namespace=node.namespace, parameters={

@@ -1,7 +1,7 @@
 """Flow control of the graph: consumers report how far they are, producers keep a bounded lead.
 
 Every consumer publishes a progress report (JSON in std_msgs/String on the absolute topic
-``/railvib/progress``, :data:`railvib_ros.graph.PROGRESS_TOPIC`, ~100 times a second):
+``/railvib/progress``, :data:`railvib_ros.protocol.graph.PROGRESS_TOPIC`, ~100 times a second):
 
 - a simulator: the stream it steps on and the index of the last stream sample it has taken,
   ``{"node": "/car1/vehicle_simulator", "stream": "<id>", "consumed": 1234}``;

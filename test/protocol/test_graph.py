@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from railvib_ros import graph
+from railvib_ros.protocol import graph
 from railvib_ros.errors import ConfigError
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE

@@ -2,7 +2,7 @@
 
 Each case corrupts the default stream (default vehicle and track presets, the node's chunks of
 10 samples) the way a fault does and feeds it, chunk by chunk, through what the simulator node
-runs on each message — :class:`railvib_ros.stream.StreamMonitor`, then
+runs on each message — :class:`railvib_ros.protocol.stream.StreamMonitor`, then
 :class:`railvib_ros.model.follower.TrackFollower` on the model. Every case asserts the verdict
 (the refusal or the handling), the counters, and outputs that are finite and physically
 bounded: no hub acceleration beyond 1.1 times the largest of the same run without the fault
@@ -21,7 +21,7 @@ from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.nodes.parameters import node_defaults
-from railvib_ros.stream import chunk_layout, encode_chunk, StreamMonitor
+from railvib_ros.protocol.stream import chunk_layout, encode_chunk, StreamMonitor
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 

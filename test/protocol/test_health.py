@@ -1,7 +1,7 @@
 """Health levels of the simulator's /diagnostics status from its counters."""
 from __future__ import annotations
 
-from railvib_ros.health import (
+from railvib_ros.protocol.health import (
     ERROR, generator_health, OK, recorder_health, simulator_health, WARN, WAIT_WARN_S)
 
 QUIET = {'steps': 1000, 'overruns': 0, 'skipped_steps': 0, 'dropped_samples': 0,

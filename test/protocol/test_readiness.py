@@ -1,10 +1,10 @@
-"""The handshake's rule (railvib_ros.readiness): every link among the waited-for nodes is
+"""The handshake's rule (railvib_ros.protocol.readiness): every link among the waited-for nodes is
 matched at both ends before the stream starts."""
 from __future__ import annotations
 
 import pytest
 
-from railvib_ros.readiness import matched_peers, missing_links, ReadyReport
+from railvib_ros.protocol.readiness import matched_peers, missing_links, ReadyReport
 
 GEN, SIM, REC = '/track_irregularity', '/vehicle_simulator', '/bag_recorder'
 STREAM, STEP = '/railvib/track/irregularity', '/railvib/vehicle/step'

@@ -10,7 +10,7 @@ from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
-from railvib_ros.transient import TransientWatch
+from railvib_ros.runtime.transient import TransientWatch
 
 CHANGE_STEP, STEPS = 2000, 3500
 

@@ -1,11 +1,11 @@
-"""The real-time schedule (railvib_ros.pacing) on a simulated clock: deadlines, overruns,
+"""The real-time schedule (railvib_ros.runtime.pacing) on a simulated clock: deadlines, overruns,
 the catch-up rate limit, skips, restarts."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from railvib_ros.pacing import RealTimeSchedule
+from railvib_ros.runtime.pacing import RealTimeSchedule
 
 STEP_S = 1e-3
 

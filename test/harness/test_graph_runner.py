@@ -1,4 +1,5 @@
-"""railvib_ros.graph_runner: domain leases, environment, executable lookup, process control."""
+"""railvib_ros.harness.graph_runner: domain leases, environment, executable lookup, process
+control."""
 from __future__ import annotations
 
 import os
@@ -9,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from railvib_ros import graph
-from railvib_ros.graph_runner import (
+from railvib_ros.protocol import graph
+from railvib_ros.harness.graph_runner import (
     DOMAIN_ID_MAX, DOMAIN_ID_MIN, GraphRunner, allocate_domain_id, graph_environment,
     resolve_command)
 
@@ -70,7 +71,7 @@ def test_resolve_command_prefers_installed_scripts(tmp_path: Path,
 
 def test_nodes_are_invisible_across_runners(tmp_path: Path) -> None:
     """A node started by one runner is discovered in its domain and not in another's."""
-    from railvib_ros.graph_runner import wait_for_node
+    from railvib_ros.harness.graph_runner import wait_for_node
 
     with GraphRunner(log_dir=tmp_path / 'a') as owner, \
             GraphRunner(log_dir=tmp_path / 'b') as other:

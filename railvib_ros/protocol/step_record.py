@@ -21,7 +21,7 @@ Layout (:data:`STEP_FIELDS`, 35 values):
 31    starved: 1 on the first step after the simulator had to wait for track input (real time
       was lost there: the stamps go on 1 ms apart, the wall clock did not), else 0
 32    segment: the stream segment (0, 1, …): a new one begins where the stream restarted or
-      moved, and the model started again at rest there (:mod:`railvib_ros.stream`)
+      moved, and the model started again at rest there (:mod:`railvib_ros.protocol.stream`)
 33    bridged: 1 where the step's rail was partly synthesised (a short gap in the stream
       bridged, or the end of a segment continued past its last sample), else 0
 34    run_id: a random integer drawn when the simulator started, the same on all its

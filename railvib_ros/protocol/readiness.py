@@ -3,7 +3,7 @@
 DDS discovery takes a while, and a volatile reliable topic delivers a message only to readers
 that were matched when it was written: a stream that starts before its consumers are matched
 loses its first samples, a recorder matched late loses the first steps. So every railvib node
-reports, on a latched topic (:data:`railvib_ros.graph.READY_TOPIC`), which peers its
+reports, on a latched topic (:data:`railvib_ros.protocol.graph.READY_TOPIC`), which peers its
 subscriptions and publishers are matched with (:class:`ReadyReport`), and the generator starts
 streaming only when, for every node it waits for, each link among those nodes is matched at
 *both* ends (:func:`missing_links`): the generator's publisher with the node's subscription
