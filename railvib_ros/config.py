@@ -17,11 +17,11 @@ from typing import Any, Callable, Mapping, Sequence
 
 import yaml
 
-from railvib_ros.errors import ConfigError
+from railvib_ros.errors import ConfigError, ParameterRangeError
 
 __all__ = ['at_least', 'at_most', 'check_keys', 'coerce', 'config_dir', 'config_path', 'Field',
-           'in_range', 'load_preset_file', 'load_yaml', 'non_negative', 'one_of', 'PACKAGE_NAME',
-           'pick_preset', 'positive', 'validate']
+           'finite_positive', 'in_range', 'load_preset_file', 'load_yaml', 'non_negative',
+           'one_of', 'PACKAGE_NAME', 'pick_preset', 'positive', 'validate']
 
 PACKAGE_NAME = 'railvib_ros'
 
@@ -89,6 +89,15 @@ class Field:
 def positive(value: float) -> str | None:
     """Check for strictly positive numbers."""
     return None if value > 0 else 'must be > 0'
+
+
+def finite_positive(name: str, value: Any) -> float:
+    """Return ``value`` as a float, or raise :class:`ParameterRangeError` naming ``name``
+    unless it is a finite number > 0 (the one wording of this check in the package)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value <= 0.0:
+        raise ParameterRangeError(f'{name} must be a finite number > 0 (got {value!r})')
+    return float(value)
 
 
 def non_negative(value: float) -> str | None:

@@ -43,6 +43,7 @@ from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 
+from railvib_ros.config import finite_positive
 from railvib_ros.errors import ParameterRangeError
 
 __all__ = ['DEFECT_KINDS', 'defect_from_mapping', 'defect_from_text', 'DippedJoint',
@@ -51,13 +52,6 @@ __all__ = ['DEFECT_KINDS', 'defect_from_mapping', 'defect_from_text', 'DippedJoi
 
 RAILS = ('both', 'left', 'right')
 """Which rail a rail-side defect lies on."""
-
-
-def _positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or value <= 0.0:
-        raise ParameterRangeError(f'{name} must be a finite number > 0 (got {value!r})')
-    return float(value)
 
 
 def _finite(name: str, value: float) -> float:
@@ -85,8 +79,8 @@ class DippedJoint:
 
     def __post_init__(self) -> None:
         _finite('position_m', self.position_m)
-        _positive('total_angle_rad', self.total_angle_rad)
-        _positive('length_m', self.length_m)
+        finite_positive('total_angle_rad', self.total_angle_rad)
+        finite_positive('length_m', self.length_m)
         _rail(self.rail)
         if self.total_angle_rad > 0.1:
             raise ParameterRangeError(f'total_angle_rad {self.total_angle_rad:g} is not a '
@@ -119,8 +113,8 @@ class IsolatedDip:
 
     def __post_init__(self) -> None:
         _finite('position_m', self.position_m)
-        _positive('depth_m', self.depth_m)
-        _positive('length_m', self.length_m)
+        finite_positive('depth_m', self.depth_m)
+        finite_positive('length_m', self.length_m)
         _rail(self.rail)
 
     @property
@@ -222,8 +216,8 @@ class WheelFlat:
     shape: str = 'fresh'
 
     def __post_init__(self) -> None:
-        _positive('length_m', self.length_m)
-        _positive('wheel_radius_m', self.wheel_radius_m)
+        finite_positive('length_m', self.length_m)
+        finite_positive('wheel_radius_m', self.wheel_radius_m)
         _finite('start_m', self.start_m)
         if self.shape not in FLAT_SHAPES:
             raise ParameterRangeError(f'shape must be one of {", ".join(FLAT_SHAPES)} '

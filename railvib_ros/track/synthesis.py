@@ -39,6 +39,7 @@ from typing import Callable, Sequence, TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from railvib_ros.config import finite_positive
 from railvib_ros.errors import BandError, ParameterRangeError
 from railvib_ros.track.defects import rail_defect_heights, RailDefect
 from railvib_ros.track.spectra import TrackSpectrum
@@ -73,14 +74,6 @@ class ScalingMode(str, enum.Enum):
     NONE = 'none'  # the spectrum's own level
     RMS = 'rms'    # expected RMS of each rail = target
     PEAK = 'peak'  # expected largest peak of each rail over a reference length = target
-
-
-def _finite_positive(label: str, value: float) -> float:
-    """Return ``value`` as float or raise ParameterRangeError naming ``label``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or value <= 0.0:
-        raise ParameterRangeError(f'{label} must be a finite number > 0 (got {value!r})')
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -129,7 +122,7 @@ class Band:
             BandError: for non-positive, equal or inverted frequencies.
             ParameterRangeError: for a non-positive speed.
         """
-        speed = _finite_positive('speed_m_per_s', speed_m_per_s)
+        speed = finite_positive('speed_m_per_s', speed_m_per_s)
         if not (math.isfinite(low_hz) and math.isfinite(high_hz)) or low_hz <= 0.0:
             raise BandError(f'band frequencies must be finite and > 0 Hz (got {low_hz!r}, '
                             f'{high_hz!r})')
@@ -149,7 +142,7 @@ class Band:
         Raises:
             ParameterRangeError: for a non-positive speed.
         """
-        speed = _finite_positive('speed_m_per_s', speed_m_per_s)
+        speed = finite_positive('speed_m_per_s', speed_m_per_s)
         return (self.low_rad_per_m * speed / (2.0 * math.pi),
                 self.high_rad_per_m * speed / (2.0 * math.pi))
 
@@ -161,8 +154,8 @@ def check_nyquist(band: Band, speed_m_per_s: float, sample_rate_hz: float) -> No
         ParameterRangeError: for a non-positive speed or rate.
         BandError: if f_high = Ω_high·v/2π >= rate/2, saying which rate would work.
     """
-    speed = _finite_positive('speed_m_per_s', speed_m_per_s)
-    rate = _finite_positive('sample_rate_hz', sample_rate_hz)
+    speed = finite_positive('speed_m_per_s', speed_m_per_s)
+    rate = finite_positive('sample_rate_hz', sample_rate_hz)
     high_hz = band.frequencies_hz(speed)[1]
     if high_hz >= rate / 2.0 * (1.0 - 1e-12):  # tolerate the Hz -> rad/m -> Hz round trip
         raise BandError(
@@ -185,8 +178,8 @@ def sample_positions_m(start_m: float, count: int, speed_m_per_s: float,
         raise ParameterRangeError(f'count must be an integer >= 0 (got {count!r})')
     if not math.isfinite(start_m):
         raise ParameterRangeError(f'start_m must be finite (got {start_m!r})')
-    step = _finite_positive('speed_m_per_s', speed_m_per_s) / _finite_positive('rate_hz',
-                                                                               rate_hz)
+    step = (finite_positive('speed_m_per_s', speed_m_per_s)
+            / finite_positive('rate_hz', rate_hz))
     return start_m + np.arange(int(count), dtype=float) * step
 
 
@@ -374,7 +367,7 @@ class RailProfileSynthesizer:
         Raises:
             ParameterRangeError: non-positive length or fewer than 10 up-crossings.
         """
-        length = _finite_positive('peak_reference_length_m', reference_length_m)
+        length = finite_positive('peak_reference_length_m', reference_length_m)
         return self.rail_rms_m * expected_peak_factor(self.zero_upcrossings_per_m * length)
 
     def _scale_factor(self, mode: ScalingMode, target_m: float | None,
@@ -384,7 +377,7 @@ class RailProfileSynthesizer:
             return 1.0
         if target_m is None:
             raise ParameterRangeError(f'scaling {mode.value} needs scaling_target_m (m)')
-        target = _finite_positive('scaling_target_m', target_m)
+        target = finite_positive('scaling_target_m', target_m)
         if self.rail_rms_m <= 0.0:
             raise ParameterRangeError('the spectrum has no power in the band: cannot scale')
         if mode is ScalingMode.RMS:
@@ -485,7 +478,7 @@ class RailProfileSynthesizer:
         starts = np.asarray(starts_m, dtype=float).ravel()
         if not np.all(np.isfinite(starts)):
             raise ParameterRangeError(f'start_m must be finite (got {starts_m!r})')
-        step = _finite_positive('step_m', step_m)
+        step = finite_positive('step_m', step_m)
         positions = starts[:, None] + np.arange(int(count), dtype=float) * step
         out = (self._nufft_sums(starts, int(count), step) if count >= _NUFFT_MIN_SAMPLES
                else None)
@@ -560,7 +553,7 @@ class RailProfileStream:
             raise ParameterRangeError(f'start_m must be finite (got {start_m!r})')
         self.synthesizer = synthesizer
         self.start_m = float(start_m)
-        self.step_m = _finite_positive('step_m', step_m)
+        self.step_m = finite_positive('step_m', step_m)
         self.next_index = 0
 
     def next_chunk(self, count: int) -> tuple[int, NDArray[np.float64], NDArray[np.float64],
