@@ -73,4 +73,8 @@ vehicle_simulator:
     max_catch_up_rate: 2.0        # realtime: after a stall catch up at most this x real time,
                                   # so that depth-10 subscribers keep every step
     status_period_s: 1.0          # status message period (s, wall clock)
+    match_timeout_s: 2.0          # before step 1 wait at most this (s) for discovered
+                                  # subscribers to match the outputs
+    lockstep_batch_steps: 100     # lock-step: steps mapped at once (a live change applies
+                                  # between two such batches)
     stiffness_ramp_s: 0.5         # live Ks3/Cs3 changes spread over this time (s; 0 = at once)

@@ -80,7 +80,6 @@ def _wait_for_steps(latest: dict[str, dict], steps: int, runner, timeout_s: floa
 
 def _run(arguments: argparse.Namespace) -> int:
     from railvib_ros.harness.graph_runner import GraphRunner, set_parameters
-    from railvib_ros.nodes.vehicle_simulator import STIFFNESS
 
     settings = validate(load_yaml(config_path('demo.yaml')), DEMO_SCHEMA,
                         source=str(config_path('demo.yaml')))
@@ -111,7 +110,7 @@ def _run(arguments: argparse.Namespace) -> int:
             _wait_for_steps(latest, steps // 2, runner, timeout_s=duration_s + 60.0)
             for car in cars:
                 (result,) = set_parameters(f'{car}/{graph.SIMULATOR_NODE}'.lstrip('/'),
-                                           {STIFFNESS: stiffness}, 10.0, context=context)
+                                           {graph.STIFFNESS_PARAMETER: stiffness}, 10.0, context=context)
                 print(f'set Ks3 = {stiffness:g} N/m on {car or "the vehicle"} at step '
                       f'{latest[car].get("steps")}: '
                       + ('accepted' if result.successful else f'refused: {result.reason}'))

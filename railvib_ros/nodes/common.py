@@ -299,15 +299,16 @@ class Throttle:
         self._last: dict[str, float] = {}
         self._suppressed: dict[str, int] = {}
 
-    def warning(self, key: str, message: str) -> bool:
-        """Log ``message`` as a warning unless ``key`` logged less than ``period_s`` ago.
+    def warning(self, key: str, message: str, *, period_s: float | None = None) -> bool:
+        """Log ``message`` as a warning unless ``key`` logged less than ``period_s`` (default:
+        the throttle's) ago.
 
         Returns:
             True if the line was logged, False if it was suppressed (and counted).
         """
         now = time.monotonic()
         last = self._last.get(key)
-        if last is not None and now - last < self._period_s:
+        if last is not None and now - last < (period_s or self._period_s):
             self._suppressed[key] = self._suppressed.get(key, 0) + 1
             return False
         self._last[key] = now

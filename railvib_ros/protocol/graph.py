@@ -19,14 +19,14 @@ from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import WHEEL_NAMES
 
 __all__ = ['ABSOLUTE_TOPICS', 'ACCEL_STAMPED', 'CLOCK', 'CLOCK_TOPIC', 'contact_force_topic',
-           'DIAGNOSTIC_ARRAY', 'DIAGNOSTICS_TOPIC', 'FLOAT64_MULTI_ARRAY', 'full_run',
-           'full_run_parameters', 'hub_acceleration_topic', 'IRREGULARITY_TOPIC', 'LATCHED_TOPICS',
-           'launch_arguments', 'launch_defaults', 'LAUNCH_FILE', 'LAUNCH_SCHEMA', 'LaunchedNode',
-           'NODES', 'NodeSpec', 'PARAMETERS_FILE', 'parameters_file', 'PROGRESS_TOPIC',
-           'READY_TOPIC', 'RECORDER_NODE', 'relative', 'root_name', 'SIMULATOR_NODE',
-           'STATUS_TOPIC', 'STEP_BATCH_TOPIC', 'step_batch_topic', 'STEP_LAYOUT_TOPIC',
-           'STEP_TOPIC', 'STRING',
-           'topic_type', 'TOPIC_TYPES', 'TRACK_NODE', 'TYPED_TOPICS', 'WHEELS', 'WRENCH_STAMPED']
+           'DAMPING_PARAMETER', 'DIAGNOSTIC_ARRAY', 'DIAGNOSTICS_TOPIC', 'FLOAT64_MULTI_ARRAY',
+           'full_run', 'full_run_parameters', 'hub_acceleration_topic', 'IRREGULARITY_TOPIC',
+           'LATCHED_TOPICS', 'launch_arguments', 'launch_defaults', 'LAUNCH_FILE', 'LAUNCH_SCHEMA',
+           'LaunchedNode', 'NODES', 'NodeSpec', 'PARAMETERS_FILE', 'parameters_file',
+           'PROGRESS_TOPIC', 'RAMP_PARAMETER', 'READY_TOPIC', 'RECORDER_NODE', 'relative',
+           'root_name', 'SIMULATOR_NODE', 'STATUS_TOPIC', 'STEP_BATCH_TOPIC', 'step_batch_topic',
+           'STEP_LAYOUT_TOPIC', 'STEP_TOPIC', 'STIFFNESS_PARAMETER', 'STRING', 'topic_type',
+           'TOPIC_TYPES', 'TRACK_NODE', 'TYPED_TOPICS', 'WHEELS', 'WRENCH_STAMPED']
 
 PARAMETERS_FILE = 'nodes.yaml'
 LAUNCH_FILE = 'launch.yaml'
@@ -34,6 +34,13 @@ LAUNCH_FILE = 'launch.yaml'
 TRACK_NODE = 'track_irregularity'
 SIMULATOR_NODE = 'vehicle_simulator'
 RECORDER_NODE = 'bag_recorder'
+
+STIFFNESS_PARAMETER = 'elastic_layer_stiffness_n_per_m'
+"""The simulator's live elastic-layer stiffness Ks3 per wheel (N/m)."""
+DAMPING_PARAMETER = 'elastic_layer_damping_n_s_per_m'
+"""The simulator's live elastic-layer damping Cs3 per wheel (N·s/m)."""
+RAMP_PARAMETER = 'stiffness_ramp_s'
+"""The simulator's live ramp time of a Ks3/Cs3 change (s)."""
 
 WHEELS: tuple[str, ...] = WHEEL_NAMES
 """Wheel names in the order of every per-wheel array (the model's)."""

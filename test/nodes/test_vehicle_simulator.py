@@ -1,6 +1,7 @@
 """Graph tests: the node executables as separate processes over real DDS (own domain)."""
 from __future__ import annotations
 
+import contextlib
 import math
 import signal
 import time
@@ -23,7 +24,6 @@ from railvib_ros.model.reconstruction import kernel
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.nodes.parameters import node_defaults
 from railvib_ros.protocol.step_record import decode_records, STEP_FIELDS
-from railvib_ros.nodes.vehicle_simulator import LOCKSTEP_BATCH_STEPS
 from railvib_ros.protocol.stream import chunk_layout, encode_chunk
 
 SIM = graph.SIMULATOR_NODE
@@ -147,7 +147,8 @@ def test_lockstep_waits_for_a_recorder_behind_on_a_per_wheel_topic(graph_runner,
     probe.wait(2.0)
     held = probe.statuses[-1]['steps']
     # a lock-step batch is stepped whole once it starts
-    assert OUTPUT_WINDOW_STEPS <= held <= 1 + OUTPUT_WINDOW_STEPS + LOCKSTEP_BATCH_STEPS, held
+    batch = node_defaults(graph.SIMULATOR_NODE)['lockstep_batch_steps']
+    assert OUTPUT_WINDOW_STEPS <= held <= 1 + OUTPUT_WINDOW_STEPS + batch, held
     received_ns[0] = 5_000_000_000
     probe.wait_until(lambda: len(probe.steps) >= 5000, timeout_s=60.0)
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
@@ -434,7 +435,8 @@ def test_starvation(graph_runner, probe):
     _no_tracebacks(graph_runner)
 
 
-def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_path):
+def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_path,
+                                                    recorded_counts):
     bag = tmp_path / 'bag'
     started_ns = time.time_ns()
     recorder = graph_runner.start(graph.RECORDER_NODE, parameters={
@@ -448,9 +450,16 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     probe.wait_until(lambda: probe.statuses and probe.statuses[-1]['steps'] >= 3000
                      and probe.statuses[-1]['waiting_for_input'], timeout_s=60.0)
     # a publisher that exits drops what its readers have not acknowledged yet: on a loaded
-    # host the recorder may lag by seconds, so let it drain before the graph stops (the probe
-    # itself may miss steps under load: it is not what is measured here)
-    probe.wait(3.0)
+    # host the recorder may lag by seconds, so the graph stops once the recorder has put the
+    # whole stream on disk (its metadata, checkpoint_period_s), or after the minute that
+    # fails the counts below (the probe itself may miss steps under load: it is not what is
+    # measured here)
+    with contextlib.suppress(TimeoutError):
+        probe.wait_until(lambda: min(recorded_counts(bag).get(topic, 0)
+                                     for topic in graph.TYPED_TOPICS) >= 2999
+                         and recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= 3000
+                         and recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 300,
+                         timeout_s=60.0)
     codes = graph_runner.stop()
     assert codes == {graph.RECORDER_NODE: 0, SIM: 0, TRACK: 0}, recorder.stderr()
     _no_tracebacks(graph_runner)
@@ -482,20 +491,25 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     catch_up_s = node_defaults(SIM)['max_catch_up_s']
     if status['lateness_max_s'] < catch_up_s:
         assert status['skipped_steps'] == 0, status
-    # the stamps are 1 ms apart but where the schedule restarted (skipped deadlines, or a
-    # wait for input) more than max_catch_up_s behind the clock: they jump back to it, and
-    # never run ahead of it
-    stamp_steps_ns = np.diff(stamps[graph.TYPED_TOPICS[0]])
-    jumps_ns = stamp_steps_ns[stamp_steps_ns != 1_000_000]
-    assert np.all(jumps_ns > catch_up_s * 1e9), (jumps_ns, status)
-    assert jumps_ns.size == 0 or status['skipped_steps'] or status['starvations'], status
-    assert stamps[graph.TYPED_TOPICS[0]][-1] < time.time_ns()
-    # no lasting starvation (a stall longer than the generator's lead may empty the queue
-    # for a few ms; the stamps above stay gapless either way)
-    assert status['starved_s'] < 0.1, status
     records = read_step_records(bag)
     np.testing.assert_array_equal(records.step_index, np.arange(1, steps + 1))
     assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
+    # a wait for input mid-stream (a stall of the host longer than the generator's lead_s may
+    # empty the queue) is counted, timed and flagged on the step after it
+    starved = np.flatnonzero(records.starved) + 1  # step numbers
+    assert starved.size == status['starvations'], (starved, status)
+    assert (status['starved_s'] > 0) == (status['starvations'] > 0), status
+    # the stamps are 1 ms apart but where the schedule restarted: after skipped deadlines
+    # (more than max_catch_up_s behind the clock) or after a wait for input (at a flagged
+    # step) they jump forward to the clock, and never run ahead of it
+    stamp_steps_ns = np.diff(stamps[graph.TYPED_TOPICS[0]])
+    jumps = np.flatnonzero(stamp_steps_ns != 1_000_000)
+    jumps_ns = stamp_steps_ns[jumps]
+    assert np.all(jumps_ns > 0), (jumps_ns, status)  # in order, never back
+    short = jumps[jumps_ns <= catch_up_s * 1e9] + 2  # the step stamped after the jump
+    assert set(short.tolist()) <= set(starved.tolist()), (short, starved, status)
+    assert jumps_ns.size == 0 or status['skipped_steps'] or status['starvations'], status
+    assert stamps[graph.TYPED_TOPICS[0]][-1] < time.time_ns()
 
 
 def test_a_recorded_step_costs_under_400_bytes_and_the_bag_describes_it(
@@ -539,11 +553,19 @@ def test_a_recorded_step_costs_under_400_bytes_and_the_bag_describes_it(
     ({'contact_model': 'hertz', 'integrator': 'newmark'}, 'use integrator exact'),
     ({'stiffness_ramp': 0.5}, 'unknown parameter(s) stiffness_ramp'),
 ])
-def test_bad_configuration_stops_start_up_with_one_line(graph_runner, override, message):
-    node = graph_runner.start(SIM, parameters=override)
-    assert node.process.wait(timeout=30) == 2
+def test_bad_configuration_stops_start_up_with_one_line(start_up, override, message):
+    # the executable's entry point in the test process (the process: the test below)
+    code, lines = start_up(SIM, override)
+    assert code == 2 and len(lines) == 1 and message in lines[0], (code, lines)
+    assert lines[0].startswith(f'{SIM}: error: '), lines
+
+
+def test_bad_configuration_ends_the_process_with_one_line_and_exit_2(graph_runner):
+    node = graph_runner.start(SIM, parameters={'pacing': 'fast'})
+    assert node.process.wait(timeout=60) == 2
     lines = node.stderr().strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], lines
+    assert len(lines) == 1 and 'pacing must be one of realtime, lockstep' in lines[0], lines
+    assert lines[0].startswith(f'{SIM}: error: ') and node.stdout() == '', lines
 
 
 def test_a_second_publisher_of_step_records_is_reported(graph_runner, probe):
@@ -588,12 +610,13 @@ def test_publishers_take_the_standard_qos_overrides(graph_runner, probe):
     # every publisher the test looks at discovered (on a slow host the 16 per-wheel ones come
     # later than the step topic's)
     probe.wait_until(lambda: offered(graph.STEP_TOPIC) and offered(graph.IRREGULARITY_TOPIC)
-                     and offered(graph.contact_force_topic('axle1_left')), timeout_s=30.0)
+                     and offered(graph.contact_force_topic('axle1_left')), timeout_s=60.0)
     assert offered(graph.STEP_TOPIC).reliability == ReliabilityPolicy.BEST_EFFORT
     assert offered(graph.IRREGULARITY_TOPIC).reliability == ReliabilityPolicy.BEST_EFFORT
     assert offered(graph.contact_force_topic('axle1_left')).reliability == (
         ReliabilityPolicy.RELIABLE)  # not overridden
-    assert probe.set_parameter(
-        SIM, f'qos_overrides.{graph.STEP_TOPIC}.publisher.depth', 3).successful is False
+    # read-only; the service found within half a minute (discovery on a loaded host)
+    assert probe.set_parameter(SIM, f'qos_overrides.{graph.STEP_TOPIC}.publisher.depth', 3,
+                               timeout_s=30.0).successful is False
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
     _no_tracebacks(graph_runner)

@@ -1,9 +1,9 @@
 """The bad-input corpus: every stream fault users met, through the simulator's whole input path.
 
 Each case corrupts the default stream (default vehicle and track presets, the node's chunks of
-10 samples) the way a fault does and feeds it, chunk by chunk, through what the simulator node
-runs on each message — :class:`railvib_ros.protocol.stream.StreamMonitor`, then
-:class:`railvib_ros.model.follower.TrackFollower` on the model. Every case asserts the verdict
+10 samples) the way a fault does and feeds it, chunk by chunk, to the runtime the simulator
+node runs (:class:`railvib_ros.runtime.simulator.SimulatorRuntime`: its input queue, segment
+alignment, stepping and records). Every case asserts the verdict
 (the refusal or the handling), the counters, and outputs that are finite and physically
 bounded: no hub acceleration beyond 1.1 times the largest of the same run without the fault
 (the criterion of the fault issue). The node over DDS is covered by the graph tests
@@ -16,12 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from railvib_ros.model.follower import TrackFollower
-from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.model.wheel_inputs import trailing_distances_m
-from railvib_ros.nodes.parameters import node_defaults
-from railvib_ros.protocol.stream import chunk_layout, encode_chunk, StreamMonitor
+from railvib_ros.protocol.stream import chunk_layout, encode_chunk
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
@@ -66,33 +61,25 @@ class Run:
     bridged_samples: int
 
 
-def _run(chunks: list[Chunk]) -> Run:
-    """The simulator node's input path on ``chunks`` (one sample per output step)."""
-    config = load_vehicle_config()
-    params = config.preset()
-    simulator = VehicleSimulator(params=params, settings=config.simulation)
-    follower = TrackFollower(simulator, trailing_distances_m(params))
-    bridge_s = node_defaults('vehicle_simulator')['max_bridge_s']
-    monitor = StreamMonitor(rate_hz=RATE_HZ, max_bridge_samples=int(round(bridge_s * RATE_HZ)))
-    steps = []
-    for chunk in chunks:
-        checked = monitor.check(chunk.labels, chunk.sizes, chunk.data)
-        if checked.samples is None:
-            continue
-        for row, sample in enumerate(checked.samples):
-            steps += follower.push([sample], new_segment=checked.new_segment and row == 0)
+def _run(chunks: list[Chunk], make_runtime, feed_and_step) -> Run:
+    """The simulator node's runtime (config/nodes.yaml's real-time settings) on ``chunks``:
+    each message in, then every step the queue holds, as the stepping thread takes them."""
+    runtime, ports, _ = make_runtime()
+    feed_and_step(runtime, [(chunk.labels, chunk.sizes, chunk.data) for chunk in chunks])
+    steps = ports.steps
+    counters = runtime.inputs.monitor.counters
     return Run(accel=np.array([s.result.hub_acceleration_m_per_s2 for s in steps]),
                force=np.array([s.result.contact_force_n for s in steps]),
                step_index=np.array([s.step_index for s in steps]),
                segment=np.array([s.segment for s in steps]),
                bridged=np.array([s.bridged for s in steps]),
-               chunks={k: v for k, v in monitor.counters.chunks.items() if v},
-               bridged_samples=monitor.counters.bridged_samples)
+               chunks={k: v for k, v in counters.chunks.items() if v},
+               bridged_samples=counters.bridged_samples)
 
 
 @pytest.fixture(scope='module')
-def clean() -> Run:
-    return _run(_stream())
+def clean(runtime_factory, feed) -> Run:
+    return _run(_stream(), runtime_factory, feed)
 
 
 def _bounded(run: Run, clean: Run) -> None:
@@ -181,9 +168,10 @@ CASES = {
 
 
 @pytest.mark.parametrize('name', list(CASES))
-def test_fault_is_refused_or_handled_and_outputs_stay_physical(name, clean):
+def test_fault_is_refused_or_handled_and_outputs_stay_physical(name, clean, runtime_factory,
+                                                               feed):
     chunks, verdicts, segments, bridged = CASES[name]
-    run = _run(chunks)
+    run = _run(chunks, runtime_factory, feed)
     got = {k: v for k, v in run.chunks.items() if k != 'accepted'}
     assert got == verdicts
     assert run.segment.max() + 1 == segments

@@ -1,0 +1,175 @@
+"""railvib_ros.runtime.simulator: the simulator node's pacing, stamps, records and counters,
+driven without ROS on an injected clock (config/nodes.yaml's defaults unless said)."""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from railvib_ros.protocol.flow import OUTPUT_WINDOW_STEPS, ProgressBook, recorder_report
+from railvib_ros.protocol.step_record import decode_records, STEP_FIELDS
+from railvib_ros.runtime.simulator import build_runtime, load_model
+
+STEP_S = 0.001
+
+
+def test_real_time_steps_once_per_output_step_of_the_clock(runtime_factory, chunk_messages,
+                                                           feed):
+    runtime, ports, clock = runtime_factory()
+    start_s = clock()
+    feed(runtime, chunk_messages(20))
+    steps = [step.step_index for step in ports.steps]
+    assert steps == list(range(1, len(steps) + 1))
+    # the schedule's deadlines: one sample's step each STEP_S of the (fake) wall clock
+    assert clock() - start_s == pytest.approx(200 * STEP_S, rel=1e-9)
+    status = runtime.status()
+    assert status['steps'] == len(steps) and status['skipped_steps'] == 0
+    assert status['chunks']['accepted'] == 20 and status['segments'] == 1
+
+
+def test_stamps_follow_the_ros_clock_of_the_first_step_then_simulation_time(
+        runtime_factory, chunk_messages, feed):
+    runtime, ports, clock = runtime_factory()
+    ports.ros_clock_offset_ns = 5_000_000_000         # the node's clock: 5 s ahead
+    feed(runtime, chunk_messages(5))
+    stamps = np.array(ports.stamps_ns)
+    np.testing.assert_array_equal(np.diff(stamps), int(STEP_S * 1e9))
+    assert stamps[0] >= ports.ros_clock_offset_ns
+
+
+def test_simulation_stamps_start_at_the_first_step(runtime_factory, chunk_messages, feed):
+    runtime, ports, _ = runtime_factory(stamp_source='simulation')
+    ports.ros_clock_offset_ns = 5_000_000_000
+    feed(runtime, chunk_messages(3))
+    assert ports.stamps_ns[0] == int(STEP_S * 1e9)     # step 1 at 1 ms of simulation time
+
+
+def test_a_starved_loop_counts_the_wait_and_flags_the_first_step_after_it(
+        runtime_factory, chunk_messages, feed):
+    runtime, ports, clock = runtime_factory()
+    messages = chunk_messages(3)
+    feed(runtime, messages[:1])
+    # the queue is empty: the next cycle waits for input, which comes from another thread
+    feeder = threading.Timer(0.05, runtime.put_chunk, args=messages[1])
+    feeder.start()
+    runtime.cycle()
+    feeder.join()
+    feed(runtime, messages[2:])
+    status = runtime.status()
+    assert status['starvations'] == 1 and not status['waiting_for_input']
+    # the step of the first sample after the wait (sample 10: step 11) says so, no other
+    starved = decode_records(np.array(ports.records)).starved
+    assert [step.step_index for step in ports.steps if step.starved] == [11]
+    np.testing.assert_array_equal(np.flatnonzero(starved), [10])
+
+
+def test_skipped_deadlines_are_counted_and_the_stamps_jump_to_the_clock(
+        runtime_factory, chunk_messages, feed):
+    runtime, ports, clock = runtime_factory()
+    catch_up_s = 1.0  # config/nodes.yaml max_catch_up_s
+    messages = chunk_messages(4)
+    feed(runtime, messages[:2])
+    clock.sleep(3.0)                                    # a 3 s stall of the host
+    before = len(ports.steps)
+    feed(runtime, messages[2:])
+    # the deadlines beyond max_catch_up_s are given up, not caught up
+    assert runtime.status()['skipped_steps'] >= int((3.0 - catch_up_s) / STEP_S) - 1
+    jump_ns = ports.stamps_ns[before] - ports.stamps_ns[before - 1]
+    assert jump_ns > 2.0e9                               # re-anchored on the clock
+    assert np.all(np.diff(ports.stamps_ns) > 0)          # never back
+
+
+def test_the_end_of_a_stream_gives_a_step_per_sample(runtime_factory, chunk_messages, feed):
+    runtime, ports, _ = runtime_factory(pacing='lockstep')
+    feed(runtime, chunk_messages(10, last=True))
+    assert len(ports.steps) == 100                       # N samples, N steps
+    assert ports.steps[-1].bridged                       # the rail continued past the end
+
+
+def test_lockstep_and_real_time_give_the_same_records(runtime_factory, chunk_messages, feed):
+    messages = chunk_messages(50)
+    runs = []
+    for pacing in ('realtime', 'lockstep'):
+        runtime, ports, _ = runtime_factory(pacing=pacing, stamp_source='simulation')
+        runtime.run_id = 7
+        feed(runtime, messages)
+        runs.append(np.array(ports.records))
+    realtime, lockstep = runs
+    steps = min(len(realtime), len(lockstep))
+    assert steps >= 400
+    # to 1e-9 of each field's peak, or of 1 of its unit (m/s², N; the two paths sum in
+    # another order)
+    scale = np.maximum(np.abs(realtime[:steps]).max(axis=0), 1.0)
+    np.testing.assert_allclose(lockstep[:steps] / scale, realtime[:steps] / scale, rtol=0,
+                               atol=1e-9)
+
+
+def test_records_go_out_in_batches_and_a_partial_one_before_a_wait(
+        runtime_factory, chunk_messages, feed):
+    runtime, ports, _ = runtime_factory(pacing='lockstep', batch_steps=30)
+    feed(runtime, chunk_messages(10))
+    assert [len(batch) for batch in ports.batches[:3]] == [30, 30, 30]
+    runtime._flush_batch_before_waiting()   # what the loop does before it waits for input
+    assert sum(len(batch) for batch in ports.batches) == len(ports.records)
+    np.testing.assert_array_equal(np.vstack(ports.batches), np.array(ports.records))
+
+
+def test_a_live_stiffness_change_applies_between_steps_over_its_ramp(
+        runtime_factory, chunk_messages, feed):
+    runtime, ports, _ = runtime_factory(stiffness_ramp_s=0.05)
+    before = runtime.simulator.params.elastic_layer_stiffness_n_per_m
+    messages = chunk_messages(30)
+    feed(runtime, messages[:5])
+    changed_at = len(ports.records)
+    runtime.change_elastic_layer(stiffness_n_per_m=2.0 * before)
+    feed(runtime, messages[5:])
+    stiffness = np.array(ports.records)[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')]
+    assert np.all(stiffness[:changed_at] == before)
+    assert np.all(np.diff(stiffness) >= 0) and stiffness[-1] == 2.0 * before
+    ramping = np.count_nonzero((stiffness > before) & (stiffness < 2.0 * before))
+    assert 0.05 / STEP_S - 2 <= ramping <= 0.05 / STEP_S    # over the 50 ms ramp
+    assert runtime.status()['stiffness_changes'] == 1
+
+
+def test_lockstep_holds_while_a_recorder_is_a_window_behind(runtime_factory, chunk_messages):
+    book = ProgressBook()
+    waits: list[float] = []
+    values_topic = '/railvib/vehicle/step'
+    runtime, ports, clock = runtime_factory(
+        {'record_topic': values_topic, 'progress': book, 'wait_for_progress': waits.append},
+        pacing='lockstep')
+    runtime.counters.steps = OUTPUT_WINDOW_STEPS + 10
+    book.add(recorder_report('/bag_recorder', {values_topic: (runtime.run_id, 5)}), clock())
+    assert runtime.recorders_behind(clock()) == OUTPUT_WINDOW_STEPS + 5
+    runtime.stop.set()
+    runtime._wait_for_recorders()                       # returns: stopping
+    runtime.stop.clear()
+    book.add(recorder_report('/bag_recorder', {values_topic: (runtime.run_id, 10)}), clock())
+    runtime._wait_for_recorders()                       # within the window: no wait
+    assert waits == []
+    # another run's report (a restarted simulator's records) does not hold this one
+    book.add(recorder_report('/bag_recorder', {values_topic: (runtime.run_id + 1, 0)}),
+             clock())
+    assert runtime.recorders_behind(clock()) == 0
+
+
+def test_build_runtime_refuses_a_stream_rate_the_model_does_not_integrate():
+    from railvib_ros.errors import ConfigError
+    from railvib_ros.nodes.parameters import node_defaults
+
+    values = {**node_defaults('vehicle_simulator'), 'input_samples_per_step': 3}
+    _, params, settings = load_model(values)
+    with pytest.raises(ConfigError, match='input_samples_per_step: must be 1 or equal'):
+        build_runtime(values, params, settings, ports=None)
+
+
+def test_run_returns_when_closed_before_any_input(runtime_factory):
+    runtime, _, _ = runtime_factory()
+    thread = threading.Thread(target=runtime.run)
+    thread.start()
+    time.sleep(0.05)
+    runtime.close()
+    thread.join(timeout=5.0)
+    assert not thread.is_alive()
