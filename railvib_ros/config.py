@@ -21,7 +21,7 @@ from railvib_ros.errors import ConfigError, ParameterRangeError
 
 __all__ = ['at_least', 'at_most', 'check_keys', 'coerce', 'config_dir', 'config_path', 'Field',
            'finite_positive', 'in_range', 'load_preset_file', 'load_yaml', 'non_negative',
-           'one_of', 'PACKAGE_NAME', 'pick_preset', 'positive', 'validate']
+           'one_of', 'PACKAGE_NAME', 'pick_preset', 'positive', 'read_yaml', 'validate']
 
 PACKAGE_NAME = 'railvib_ros'
 
@@ -57,18 +57,28 @@ def config_path(name: str) -> Path:
     return config_dir() / name
 
 
-def load_yaml(path: Path | str) -> dict[str, Any]:
-    """Read a YAML mapping; any failure becomes a one-line :class:`ConfigError`."""
-    path = Path(path)
+def read_yaml(path: Path | str, *, source: str | None = None,
+              loader: type[yaml.SafeLoader] = yaml.SafeLoader) -> Any:
+    """Read a YAML document; a file that cannot be read or parsed is a one-line
+    :class:`ConfigError` starting with ``source`` (default: the path), the one wording of it
+    in the package."""
+    source = source or str(path)
     try:
-        with path.open(encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
+        with Path(path).open(encoding='utf-8') as stream:
+            return yaml.load(stream, Loader=loader)  # noqa: S506 - a SafeLoader
     except OSError as exc:
-        raise ConfigError(f'{path}: cannot read: {exc.strerror}') from None
+        raise ConfigError(f'{source}: cannot read: {exc.strerror}') from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' at line {mark.line + 1}' if mark is not None else ''
-        raise ConfigError(f'{path}: not valid YAML{where}') from None
+        problem = getattr(exc, 'problem', None)
+        raise ConfigError(f'{source}: not valid YAML{where}'
+                          + (f': {problem}' if problem else '')) from None
+
+
+def load_yaml(path: Path | str) -> dict[str, Any]:
+    """Read a YAML mapping; any failure becomes a one-line :class:`ConfigError`."""
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError(f'{path}: top level must be a mapping')
     return data

@@ -153,12 +153,16 @@ def resolve_command(spec: graph.NodeSpec) -> list[str]:
 
 @dataclass(kw_only=True)
 class NodeProcess:
-    """One started node: its spec, process and log files; ``returncode`` once stopped."""
+    """One started node: its spec, how it was started, its process and log files;
+    ``returncode`` once stopped."""
 
     spec: graph.NodeSpec
     process: subprocess.Popen[bytes]
     stdout_path: Path
     stderr_path: Path
+    namespace: str = ''
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    ros_args: Sequence[str] = ()
     returncode: int | None = None
 
     def stderr(self) -> str:
@@ -220,7 +224,7 @@ class GraphRunner:
             argv += ['-r', f'__ns:={namespace}']
         for parameter, value in (parameters or {}).items():
             argv += ['-p', f'{parameter}:={json.dumps(value)}']
-        argv += ros_args or []
+        argv += list(ros_args or ())
         self.log_dir.mkdir(parents=True, exist_ok=True)
         # a restarted node logs to new files: the first process's logs stay readable
         self._starts[key] = self._starts.get(key, 0) + 1
@@ -239,7 +243,8 @@ class GraphRunner:
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, previous_mask)
         node = NodeProcess(spec=spec, process=process, stdout_path=stdout_path,
-                           stderr_path=stderr_path)
+                           stderr_path=stderr_path, namespace=namespace,
+                           parameters=dict(parameters or {}), ros_args=tuple(ros_args or ()))
         self.nodes[key] = node
         return node
 
@@ -267,7 +272,9 @@ class GraphRunner:
 
     def restart(self, name: str, *, parameters: Mapping[str, Any] | None = None,
                 timeout_s: float = STOP_TIMEOUT_S) -> tuple[int, NodeProcess]:
-        """Stop node ``name`` with SIGINT and start it again; return (old exit code, new).
+        """Stop node ``name`` (its key in :attr:`nodes`, ``car2/<name>`` in a namespace) with
+        SIGINT and start it again as it was started (namespace, parameters, ROS arguments),
+        ``parameters`` on top of the first start's; return (old exit code, new).
 
         Raises:
             KeyError: if ``name`` was not started.
@@ -275,7 +282,9 @@ class GraphRunner:
         old = self.nodes.pop(name)
         if old.returncode is None:
             old.returncode = _interrupt(old.process, timeout_s)
-        return old.returncode, self.start(name, parameters=parameters)
+        return old.returncode, self.start(
+            old.spec.name, parameters={**old.parameters, **(parameters or {})},
+            ros_args=list(old.ros_args), namespace=old.namespace)
 
     def client_context(self) -> Context:
         """Return a new rclpy Context initialised in this runner's domain (no signal handlers).
@@ -383,8 +392,10 @@ class Spinner:
         self.close()
 
 
-def wait_for_node(name: str, *, context: Context, timeout_s: float) -> None:
-    """Block until node ``name`` is visible in ``context``'s graph.
+def wait_for_node(name: str, *, context: Context, timeout_s: float,
+                  namespace: str | None = None) -> None:
+    """Block until node ``name`` (in ``namespace``, e.g. ``/car2``; None: in any) is visible
+    in ``context``'s graph.
 
     Raises:
         TimeoutError: if it does not appear within ``timeout_s`` (s).
@@ -393,8 +404,13 @@ def wait_for_node(name: str, *, context: Context, timeout_s: float) -> None:
 
     probe = rclpy.create_node(f'railvib_probe_{os.getpid()}', context=context,
                               start_parameter_services=False)
+
+    def visible() -> bool:
+        return any(found == name and namespace in (None, found_namespace)
+                   for found, found_namespace in probe.get_node_names_and_namespaces())
+
     try:
-        wait_until(lambda: name in probe.get_node_names(), timeout_s, poll_s=0.05,
+        wait_until(visible, timeout_s, poll_s=0.05,
                    describe=lambda: f'node {name} did not appear')
     finally:
         probe.destroy_node()

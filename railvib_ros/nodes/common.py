@@ -33,6 +33,7 @@ from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
 
+from railvib_ros.config import read_yaml
 from railvib_ros.errors import ConfigError, RailvibError
 
 __all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ExecutorKind', 'EXIT_CONFIG_ERROR',
@@ -260,16 +261,7 @@ def check_params_files(argv: list[str]) -> None:
     for flag, path in zip(argv, argv[1:]):
         if flag != '--params-file':
             continue
-        try:
-            with open(path, encoding='utf-8') as stream:
-                document = yaml.load(stream, Loader=_ParamsFileLoader)
-        except OSError as exc:
-            raise ConfigError(f'--params-file {path}: {exc.strerror}') from None
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, 'problem_mark', None)
-            where = f' (line {mark.line + 1})' if mark else ''
-            raise ConfigError(f'--params-file {path}: not YAML{where}: '
-                              f'{getattr(exc, "problem", exc)}') from None
+        document = read_yaml(path, source=f'--params-file {path}', loader=_ParamsFileLoader)
         if not isinstance(document, dict) or not all(
                 isinstance(section, dict) for section in document.values()):
             raise ConfigError(f'--params-file {path}: expected a mapping of node names to '

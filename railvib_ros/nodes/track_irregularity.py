@@ -85,7 +85,7 @@ class TrackIrregularityNode(Node):
         self._thread.start()
         self.get_logger().info(
             f'{config.source.name}: preset {preset.name}, seed {preset.seed}, '
-            f'{preset.speed_m_per_s:g} m/s, {self._rate_hz:g} Hz, rail RMS '
+            f'{preset.speed_m_per_s:g} m/s, {rate_hz:g} Hz, rail RMS '
             f'{synthesizer.rail_rms_m * 1e3:.4g} mm, {chunk} samples per message')
 
     # -- ports of the runtime (railvib_ros.runtime.generator.GeneratorPorts) ---------------

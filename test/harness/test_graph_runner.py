@@ -85,3 +85,21 @@ def test_nodes_are_invisible_across_runners(tmp_path: Path) -> None:
         assert owner.stop() == {graph.RECORDER_NODE: 0}
         assert time.monotonic() - started < 5.0
         assert owner.stop() == {graph.RECORDER_NODE: 0}  # idempotent
+
+
+def test_restart_keeps_the_namespace_and_the_first_start_parameters(tmp_path: Path) -> None:
+    """A namespaced node restarts in its namespace, with its parameters and the new ones."""
+    from railvib_ros.harness.graph_runner import wait_for_node, wait_until
+
+    with GraphRunner(log_dir=tmp_path) as runner:
+        runner.start(graph.TRACK_NODE, namespace='/car2',
+                     parameters={'seed': 5, 'rate_scale': 1.0})
+        key = f'car2/{graph.TRACK_NODE}'
+        code, node = runner.restart(key, parameters={'rate_scale': 2.0})
+        assert code == 0 and runner.nodes[key] is node
+        assert node.namespace == '/car2'
+        assert node.parameters == {'seed': 5, 'rate_scale': 2.0}
+        wait_for_node(graph.TRACK_NODE, namespace='/car2', context=runner.client_context(),
+                      timeout_s=15.0)
+        wait_until(lambda: 'seed 5' in node.stderr(), 15.0)   # its start-up line
+        assert runner.stop() == {key: 0}
