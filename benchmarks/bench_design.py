@@ -17,17 +17,18 @@ import argparse
 import logging
 import time
 
-from railvib_ros.analysis.design import (
-    load_design, local_cluster, run_design, run_design_on_dask, tasks_of)
+from railvib_ros.analysis.design import load_design, run_design, run_design_on_dask, tasks_of
+from railvib_ros.analysis.grid import local_cluster
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.threads import limit_blas_threads
 from railvib_ros.track.presets import load_track_config
 
 CASES = {
-    'linear': dict(contact_model='linear', seeds=8, track_supports=['rigid']),
-    'hertz': dict(contact_model='hertz', seeds=4, cs3_n_s_per_m=[2.0e4], track_supports=['rigid'],
+    'linear': dict(contact_model='linear', seed_count=8, track_supports=['rigid']),
+    'hertz': dict(contact_model='hertz', seed_count=4, cs3_n_s_per_m=[2.0e4],
+                  track_supports=['rigid'],
                   ks3_n_per_m={'log_start': 1.0e6, 'log_stop': 1.0e10, 'count': 3}),
-    'ballast': dict(contact_model='linear', seeds=8, track_supports=['zhai_2004']),
+    'ballast': dict(contact_model='linear', seed_count=8, track_supports=['zhai_2004']),
 }
 
 
@@ -43,7 +44,7 @@ def main() -> None:
     # the workers import the package and build their first tables before anything is timed,
     # as the forked pool inherits this process's (the first figures paid it: 74 vs 104 runs/s)
     warm_up = tasks_of(load_design(excitations=['fra_class_6_metro'], speeds_m_per_s=[22.22],
-                                   duration_s=8.0, seeds=workers, cs3_n_s_per_m=[2.0e4],
+                                   duration_s=8.0, seed_count=workers, cs3_n_s_per_m=[2.0e4],
                                    track_supports=['rigid']),
                        vehicle, track)
     run_design_on_dask(warm_up, scheduler_address=cluster.scheduler_address)

@@ -15,12 +15,12 @@ import time
 
 import numpy as np
 
-from railvib_ros.analysis.runs import rail_input
-from railvib_ros.analysis.study import (
-    build_tasks, load_study, run_sweep, run_task, task_rail_input)
+from railvib_ros.analysis.grid import rail_input, task_rail_input
+from railvib_ros.analysis.study import build_tasks, load_study, run_sweep, run_task
 from railvib_ros.model.batch import run_batch
 from railvib_ros.model.presets import load_vehicle_config
-from railvib_ros.model.simulator import _run_step_by_step, VehicleSimulator
+from railvib_ros.model.reference import run_step_by_step as _run_step_by_step
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.threads import limit_blas_threads
 from railvib_ros.track.presets import load_track_config
 

@@ -21,13 +21,13 @@ excitations: [fra_class_4_metro, fra_class_6_metro, german_low_metro, paper_cond
 # ballasted track (Zhai et al. 2004) spread over the rail seats, on which impacts have a track
 # mass, pad and ballast to act on. Every support runs on the same synthesised inputs.
 track_supports: [rigid, zhai_2004]
-seeds: 8                          # realisations per grid point (seeds 1..N)
+seed_count: 8                     # realisations per grid point (seeds 1..N)
 
 duration_s: 12.0                  # model time per run
 output_step_s: 0.001              # 1 kHz output; sub-steps = sample rate x output step
 # metrics start once the rear axle has left the profile's fade-in (never before this):
 analysis_start_s: 1.0
-interval: 0.9                     # the seed interval (5-95 %) and the confidence level
+confidence: 0.9                   # the seed interval (5-95 %) and the confidence level
 # linear: all Ks3 of a point at once (fast; contact loss from the linear law); hertz: each run
 # on its own with Hertz contact (real loss of contact; ~400x slower at 10 kHz input)
 contact_model: linear

@@ -27,14 +27,16 @@ end near rest or be long against 1/0.4 Hz).
 """
 from __future__ import annotations
 
+from typing import Mapping
+
 import numpy as np
 import scipy.fft
 
 from railvib_ros.errors import ParameterRangeError
-from railvib_ros.model.simulator import FLOOR_POINT_NAMES
+from railvib_ros.model.outputs import FLOOR_POINT_NAMES
 
-__all__ = ['COMFORT_COLUMNS', 'comfort_metrics', 'COMFORT_METRICS', 'comfort_row', 'iso2631_awk',
-           'iso2631_weighted', 'iso2631_wk_response', 'ISO_WK', 'SPERLING_BAND_HZ',
+__all__ = ['comfort_columns', 'COMFORT_COLUMNS', 'comfort_metrics', 'COMFORT_METRICS',
+           'iso2631_awk', 'iso2631_weighted', 'iso2631_wk_response', 'ISO_WK', 'SPERLING_BAND_HZ',
            'sperling_single', 'sperling_vertical_correction', 'sperling_wz']
 
 SPERLING_BAND_HZ = (0.5, 40.0)
@@ -164,11 +166,10 @@ def comfort_metrics(floor_accel_m_per_s2: np.ndarray, *, step_s: float) -> dict[
 COMFORT_METRICS = ('sperling_wz', 'iso2631_awk_m_per_s2')
 COMFORT_COLUMNS: tuple[str, ...] = tuple(
     f'{name}_{point}' for point in FLOOR_POINT_NAMES for name in COMFORT_METRICS)
-"""CSV columns of :func:`comfort_row`: each comfort metric per car floor point."""
+"""CSV columns of :func:`comfort_columns`: each comfort metric per car floor point."""
 
 
-def comfort_row(floor_accel_m_per_s2: np.ndarray, *, step_s: float) -> dict[str, float]:
-    """:func:`comfort_metrics` of the (N, 3) floor accelerations keyed by COMFORT_COLUMNS."""
-    comfort = comfort_metrics(floor_accel_m_per_s2, step_s=step_s)
+def comfort_columns(comfort: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """The per-point arrays of :func:`comfort_metrics` keyed by COMFORT_COLUMNS."""
     return {f'{name}_{point}': float(comfort[name][index])
             for index, point in enumerate(FLOOR_POINT_NAMES) for name in COMFORT_METRICS}

@@ -17,33 +17,45 @@ force under the reported wheel is judged against two closed forms of the continu
   oscillation that starts it at rest);
 - the P1 force of Jenkins et al. (1974) on a rigid track (their effective track mass → ∞),
   P1 − P0 = 2α·v·√(k_H·m_u) with m_u the hub: the undamped limit of the above for Ks3 ≪ k_H.
+
+:func:`summary_lines`, :func:`write_force_figure` and :func:`write_markdown_table` give the
+printed table, the figure of the force around the joint and the markdown table (the command
+``railvib defect-check``).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
+from railvib_ros.analysis.report import write_markdown
+from railvib_ros.errors import ConfigError
+
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.batch import axle_rail_inputs
 from railvib_ros.model.parameters import SimulationSettings, VehicleParameters
-from railvib_ros.model.simulator import RunResult, VehicleSimulator
+from railvib_ros.model.outputs import RunResult
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.track.defects import DippedJoint
 from railvib_ros.track.presets import TrackPreset
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
-__all__ = ['AFTER_JOINT_S', 'DefectResponse', 'ISOLATED_LENGTH_M', 'jenkins_rigid_p1_increment_n',
-           'run_defect_check', 'sdof_p1_increment_n', 'sdof_ramp_force_n']
+__all__ = ['AFTER_JOINT_S', 'DefectResponse', 'FIGURE_WINDOW_S', 'ISOLATED_LENGTH_M',
+           'jenkins_rigid_p1_increment_n', 'run_defect_check', 'sdof_p1_increment_n',
+           'sdof_ramp_force_n', 'summary_lines', 'write_force_figure', 'write_markdown_table']
 
 AFTER_JOINT_S = 0.3
 """Simulated time after the reported wheel passed the joint (s)."""
 ISOLATED_LENGTH_M = 8.0
 """Length of the joint the closed forms are checked on (m): the hub-on-contact mode (damping
 ratio ~1.5 % with the presets' Cs3) rings out between the V's first kink and the joint."""
+FIGURE_WINDOW_S = (-0.01, 0.03)
+"""The figure's time around the joint (s)."""
 
 
 @dataclass(frozen=True)
@@ -157,15 +169,15 @@ def run_defect_check(params: VehicleParameters, settings: SimulationSettings,
     model, integrator and rail reconstruction are ``settings``'.
 
     Raises:
-        ValueError: a preset with anything but one dipped joint.
+        ConfigError: a preset with anything but one dipped joint.
     """
     responses = []
     column = WHEEL_NAMES.index(wheel)
     tangent = assemble(params).contact.tangent_stiffness_n_per_m
     for preset in presets:
         if len(preset.defects) != 1 or not isinstance(preset.defects[0], DippedJoint):
-            raise ValueError(f'preset {preset.name}: needs exactly one dipped joint, '
-                             f'has {len(preset.defects)} defect(s)')
+            raise ConfigError(f'preset {preset.name}: needs exactly one dipped joint, '
+                              f'has {len(preset.defects)} defect(s)')
         joint = preset.defects[0]
         result, joint_time_s, rise, static = _through_joint(params, settings, preset, column)
         isolated = dataclasses.replace(preset, defects=(dataclasses.replace(
@@ -183,3 +195,56 @@ def run_defect_check(params: VehicleParameters, settings: SimulationSettings,
             jenkins_increment_n=jenkins_rigid_p1_increment_n(params, tangent, joint,
                                                              preset.speed_m_per_s)))
     return responses
+
+
+def summary_lines(responses: Sequence[DefectResponse]) -> list[str]:
+    """The printed table: per preset the force rise, the fluctuation and the closed forms."""
+    lines = [f'{"preset":18s} {"2α mrad":>7s} {"P1−P0 kN":>9s} {"(max−min)/P0":>12s} | '
+             f'isolated joint: {"model kN":>8s} {"SDOF kN":>8s} {"Jenkins kN":>10s}']
+    lines += [f'{r.preset:18s} {1e3 * r.joint.total_angle_rad:7g} '
+              f'{1e-3 * r.p1_increment_n:9.2f} {r.fluctuation:12.3f} | {"":16s}'
+              f'{1e-3 * r.isolated_p1_increment_n:8.2f} {1e-3 * r.sdof_increment_n:8.2f} '
+              f'{1e-3 * r.jenkins_increment_n:10.2f}' for r in responses]
+    return lines
+
+
+def write_force_figure(responses: Sequence[DefectResponse], path: Path, title: str) -> Path:
+    """Force under the wheel against the time from the joint, one curve per preset."""
+    from railvib_ros.analysis.figures import save_figure   # first: it selects Agg
+    import matplotlib.pyplot as plt
+
+    figure, axis = plt.subplots(figsize=(8, 4.5))
+    for response in responses:
+        t = response.time_s - response.joint_time_s
+        inside = (t >= FIGURE_WINDOW_S[0]) & (t <= FIGURE_WINDOW_S[1])
+        axis.plot(1e3 * t[inside], 1e-3 * response.force_n[inside],
+                  label=f'{response.preset}: 2α = {1e3 * response.joint.total_angle_rad:g} '
+                        f'mrad')
+    axis.axhline(1e-3 * responses[0].static_load_n, color='grey', lw=0.8, ls=':',
+                 label='P0')
+    axis.set_xlabel('time from the joint (ms)')
+    axis.set_ylabel(f'contact force {responses[0].wheel} (kN)')
+    axis.set_title(title)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    return save_figure(figure, path)
+
+
+def write_markdown_table(responses: Sequence[DefectResponse], path: Path, header: str) -> Path:
+    """The markdown table of the printed figures, under ``header``."""
+    lines = [header, '', '| preset | 2α (mrad) | length (m) | depth (mm) | v (m/s) | '
+             'P1 − P0 (kN) | (max − min)/P0 | isolated joint: model (kN) | SDOF closed form '
+             '(kN) | Jenkins rigid track (kN) |', '|---|---|---|---|---|---|---|---|---|---|']
+    for r in responses:
+        lines.append(f'| {r.preset} | {1e3 * r.joint.total_angle_rad:g} | {r.joint.length_m:g} '
+                     f'| {1e3 * r.joint.depth_m:.3g} | {r.speed_m_per_s:g} | '
+                     f'{1e-3 * r.p1_increment_n:.2f} | {r.fluctuation:.3f} | '
+                     f'{1e-3 * r.isolated_p1_increment_n:.2f} | '
+                     f'{1e-3 * r.sdof_increment_n:.2f} | {1e-3 * r.jenkins_increment_n:.2f} |')
+    lines += ['', f'P1 − P0: the force rise at the joint over the force just before it. The '
+              f'isolated joint is the same angle over {ISOLATED_LENGTH_M:g} m, where the V\'s '
+              'first kink has rung out: the closed forms of railvib_ros.analysis.defect_check '
+              'hold there for linear contact (the hub as one degree of freedom; Jenkins et al. '
+              '1974, P1 on a rigid track); Hertz contact stiffens as the force rises, and its '
+              'P1 comes out above them.']
+    return write_markdown(path, lines)

@@ -24,27 +24,41 @@ The model runs from rest on a level rail that turns up by 2α at the joint, the 
 bottom of a dipped joint's V (a V is three kinks, −α, +2α, −α: with linear contact its response
 is the sum of theirs). Its P2 is the largest force in the top layer's spring (K_t times its
 compression, static load removed) within one period of the track mode after the kink.
+
+:func:`run_p2_check` runs a rigid wheel over every speed and angle and the elastic wheel over
+a range of Ks3; :func:`summary_lines`, :func:`write_force_figure` and
+:func:`write_markdown_table` give the printed table, the figure and the markdown tables (the
+command ``railvib p2-check``).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 import scipy.linalg
+
+from railvib_ros.analysis.report import write_markdown
+from railvib_ros.errors import ParameterRangeError
 
 from railvib_ros.model.assembly import elements, WHEEL_NAMES
 from railvib_ros.model.parameters import SimulationSettings, TrackLayer, VehicleParameters
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 
-__all__ = ['jenkins_p2_increment_n', 'KINK_POSITION_M', 'P2Response', 'rigid_wheel_mass_kg',
-           'run_p2', 'track_mode_period_s', 'two_mass_p2_increment_n']
+__all__ = ['FIGURE_WINDOW_S', 'jenkins_p2_increment_n', 'KINK_POSITION_M', 'P2Check',
+           'P2Response', 'rigid_wheel_mass_kg', 'run_p2', 'run_p2_check', 'summary_lines',
+           'track_mode_period_s', 'two_mass_p2_increment_n', 'write_force_figure',
+           'write_markdown_table']
 
 KINK_POSITION_M = 1.0
 """Where the rail turns up, ahead of the front axle at the start (m); the reported wheel
 meets it after its axle's distance behind the front axle more."""
+FIGURE_WINDOW_S = (-0.005, 0.03)
+"""The figure's time around the joint (s)."""
 
 
 def rigid_wheel_mass_kg(params: VehicleParameters) -> float:
@@ -136,12 +150,12 @@ def run_p2(params: VehicleParameters, settings: SimulationSettings, *, speed_m_p
     output step per rail sample, and measure P2 in the top layer of ``params``' support.
 
     Raises:
-        ValueError: the track support is not one layer (the formula has one).
+        ParameterRangeError: the track support is not one layer (the formula has one).
     """
     support = params.track_support
     if support is None or len(support.layers) != 1:
-        raise ValueError('the P2 formula is for a track of one layer per wheel (e.g. the '
-                         'track support jenkins_1974)')
+        raise ParameterRangeError('the P2 formula is for a track of one layer per wheel (e.g. '
+                                  'the track support jenkins_1974)')
     layer = support.layers[0]
     column = WHEEL_NAMES.index(wheel)
     trailing = trailing_distances_m(params)
@@ -177,3 +191,94 @@ def run_p2(params: VehicleParameters, settings: SimulationSettings, *, speed_m_p
                                                    speed_m_per_s),
         two_mass_increment_n=two_mass_p2_increment_n(mass, contact, layer, total_angle_rad,
                                                      speed_m_per_s))
+
+
+@dataclass(frozen=True)
+class P2Check:
+    """The runs of :func:`run_p2_check`: ``rigid`` per speed and angle (speeds outer),
+    ``elastic`` per Ks3 at the middle speed and angle."""
+
+    rigid_ks3_n_per_m: float
+    rigid: list[P2Response]
+    elastic: list[P2Response]
+
+
+def run_p2_check(params: VehicleParameters, settings: SimulationSettings, *,
+                 speeds_m_per_s: Sequence[float], total_angles_rad: Sequence[float],
+                 rigid_ks3_n_per_m: float, ks3_n_per_m: Sequence[float]) -> P2Check:
+    """:func:`run_p2` for a rigid wheel (Ks3 ``rigid_ks3_n_per_m``) at every speed and angle,
+    and for the elastic wheel at each of ``ks3_n_per_m`` at the middle speed and angle.
+
+    Raises:
+        ParameterRangeError: as :func:`run_p2`.
+    """
+    rigid_params = params.with_elastic_layer(stiffness_n_per_m=rigid_ks3_n_per_m)
+    rigid = [run_p2(rigid_params, settings, speed_m_per_s=speed, total_angle_rad=angle)
+             for speed in speeds_m_per_s for angle in total_angles_rad]
+    elastic = [run_p2(params.with_elastic_layer(stiffness_n_per_m=ks3), settings,
+                      speed_m_per_s=speeds_m_per_s[len(speeds_m_per_s) // 2],
+                      total_angle_rad=total_angles_rad[len(total_angles_rad) // 2])
+               for ks3 in ks3_n_per_m]
+    return P2Check(rigid_ks3_n_per_m=rigid_ks3_n_per_m, rigid=rigid, elastic=elastic)
+
+
+def summary_lines(check: P2Check) -> list[str]:
+    """The printed tables: the rigid wheel against the references, then the elastic wheel."""
+    lines = [f'{"v m/s":>6s} {"2α mrad":>7s} {"model kN":>9s} {"two-mass kN":>11s} '
+             f'{"Jenkins kN":>10s}   (rigid wheel, Ks3 {check.rigid_ks3_n_per_m:g} N/m)']
+    lines += [f'{r.speed_m_per_s:6g} {1e3 * r.total_angle_rad:7g} '
+              f'{1e-3 * r.p2_increment_n:9.2f} {1e-3 * r.two_mass_increment_n:11.2f} '
+              f'{1e-3 * r.jenkins_increment_n:10.2f}' for r in check.rigid]
+    lines += [f'Ks3 {r.elastic_layer_stiffness_n_per_m:9.3g} N/m: P2 − P0 '
+              f'{1e-3 * r.p2_increment_n:7.2f} kN ({r.p2_increment_n / r.two_mass_increment_n:.3f}'
+              ' of the rigid wheel\'s two-mass)' for r in check.elastic]
+    return lines
+
+
+def write_force_figure(responses: Sequence[P2Response], path: Path, title: str) -> Path:
+    """Track-spring and contact force against the time from the joint, one pair per run."""
+    from railvib_ros.analysis.figures import save_figure   # first: it selects Agg
+    import matplotlib.pyplot as plt
+
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for response in responses:
+        t = response.time_s - response.joint_time_s
+        inside = (t >= FIGURE_WINDOW_S[0]) & (t <= FIGURE_WINDOW_S[1])
+        label = f'Ks3 {response.elastic_layer_stiffness_n_per_m:.0e} N/m'
+        top.plot(1e3 * t[inside], 1e-3 * response.contact_force_n[inside], label=label)
+        bottom.plot(1e3 * t[inside], 1e-3 * response.track_spring_force_n[inside], label=label)
+    top.set_ylabel(f'contact force {responses[0].wheel} (kN)')
+    bottom.set_ylabel('track-spring force less static (kN)')
+    bottom.set_xlabel('time from the joint (ms)')
+    top.set_title(title)
+    for axis in (top, bottom):
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=8)
+    return save_figure(figure, path)
+
+
+def write_markdown_table(check: P2Check, path: Path, header: str) -> Path:
+    """The markdown tables of the printed figures, under ``header``."""
+    lines = [header, '', '### A rigid wheel against the formula', '',
+             '| v (m/s) | 2α (mrad) | model P2 − P0 (kN) | two-mass exact (kN) | Jenkins et al. '
+             '(kN) | model / two-mass | model / Jenkins |', '|---|---|---|---|---|---|---|']
+    for r in check.rigid:
+        lines.append(f'| {r.speed_m_per_s:g} | {1e3 * r.total_angle_rad:g} | '
+                     f'{1e-3 * r.p2_increment_n:.2f} | {1e-3 * r.two_mass_increment_n:.2f} | '
+                     f'{1e-3 * r.jenkins_increment_n:.2f} | '
+                     f'{r.p2_increment_n / r.two_mass_increment_n:.3f} | '
+                     f'{r.p2_increment_n / r.jenkins_increment_n:.3f} |')
+    lines += ['', '### The elastic wheel', '',
+              '| Ks3 (N/m) | v (m/s) | 2α (mrad) | model P2 − P0 (kN) | / rigid-wheel two-mass |',
+              '|---|---|---|---|---|']
+    for r in check.elastic:
+        lines.append(f'| {r.elastic_layer_stiffness_n_per_m:.3g} | {r.speed_m_per_s:g} | '
+                     f'{1e3 * r.total_angle_rad:g} | {1e-3 * r.p2_increment_n:.2f} | '
+                     f'{r.p2_increment_n / r.two_mass_increment_n:.3f} |')
+    lines += ['', 'A joint\'s kink (the rail turning up by 2α) on both rails, from rest, one '
+              'output step per 10 kHz rail sample. P2 − P0: the largest force in the track '
+              'spring within a period of the track mode after the kink. Two-mass exact: hub '
+              'plus half wheelset on the linear contact spring on the track layer, the exact '
+              'response to the velocity step; Jenkins et al. (1974) idealise the contact as '
+              'rigid and the damping to first order. Source: railvib_ros.analysis.p2_check.']
+    return write_markdown(path, lines)

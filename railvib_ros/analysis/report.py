@@ -14,7 +14,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from railvib_ros.analysis.design import minimising_interval, paired_summary
+from railvib_ros.analysis.statistics import minimising_interval, paired_summary
 from railvib_ros.analysis.study import SweepResult
 from railvib_ros.model.assembly import assemble, modal_frequencies_hz, dominant_dof
 from railvib_ros.model.integrator import newmark_frequency_ratio
@@ -53,15 +53,15 @@ def seed_values(rows: Sequence[dict[str, Any]], *, preset: str, condition: str, 
     return np.array(ks3), np.array([[table[k, s] for s in seeds] for k in ks3])
 
 
-def scatter_verdict(ks3: np.ndarray, values: np.ndarray, interval: float = 0.9) -> str:
+def scatter_verdict(ks3: np.ndarray, values: np.ndarray, confidence: float = 0.9) -> str:
     """Whether the minimum over Ks3 of ``values`` (k, seeds) stands out from the seed scatter
-    (paired test of :func:`railvib_ros.analysis.design.minimising_interval`)."""
+    (paired test of :func:`railvib_ros.analysis.statistics.minimising_interval`)."""
     if values.shape[1] < 2:
         return 'one seed: no scatter known'
-    found = minimising_interval(paired_summary(ks3, values, interval), interval)
+    found = minimising_interval(paired_summary(ks3, values, confidence), confidence)
     kept = ks3[~found.worse]
     return (f'min at {found.best_ks3_n_per_m:.4g} N/m; '
-            + (f'{kept.size} of {ks3.size} Ks3 not worse ({100 * interval:.0f} %, paired '
+            + (f'{kept.size} of {ks3.size} Ks3 not worse ({100 * confidence:.0f} %, paired '
                f'over {values.shape[1]} seeds)'
                if found.distinguishable else
                f'no Ks3 worse beyond the scatter of {values.shape[1]} seeds'))

@@ -15,34 +15,23 @@ import argparse
 from pathlib import Path
 from typing import Sequence
 
-from railvib_ros.cli.common import run_cli
-from railvib_ros.recording import repair_bag, RepairReport
+from railvib_ros.cli.common import command_parser, describe_repair, run_cli
+from railvib_ros.recording import repair_bag
 
-__all__ = ['build_parser', 'describe', 'main', 'PROG']
+__all__ = ['build_parser', 'main', 'PROG']
 
 PROG = 'railvib bag-repair'
 
 
-def describe(report: RepairReport) -> str:
-    """One line: what the repair of ``report.path`` did and what the bag holds now."""
-    counts = ', '.join(f'{topic}={count}' for topic, count in report.message_counts.items())
-    if not report.repaired:
-        return f'{report.path}: complete, left as it is ({counts})'
-    torn = f', {report.discarded_bytes} bytes of a torn last record dropped' if (
-        report.discarded_bytes) else ''
-    return f'{report.path}: repaired {report.storage} bag{torn} ({counts})'
-
-
 def _repair(arguments: argparse.Namespace) -> int:
     for path in arguments.bags:
-        print(describe(repair_bag(Path(path))))
+        print(describe_repair(repair_bag(Path(path))))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the command-line parser."""
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser(PROG, __doc__)
     parser.add_argument('bags', nargs='+', help='rosbag2 bag directories')
     return parser
 

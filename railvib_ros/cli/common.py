@@ -1,20 +1,35 @@
-"""Shared plumbing of the command-line tools: one-line errors, logging, preset selection."""
+"""Shared plumbing of the command-line tools: one-line errors, logging, preset selection,
+the option defaults of ``config/commands.yaml`` (not a command: the commands import it, never
+each other)."""
 from __future__ import annotations
 
 import argparse
 import logging
-import math
 import sys
-from typing import Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
-from railvib_ros.errors import ConfigError, RailvibError
+from railvib_ros.analysis.grid import name_list as config_names
+from railvib_ros.config import (
+    check_keys, config_path, Field, finite_positive, load_yaml, non_negative, validate)
+from railvib_ros.errors import ConfigError, ParameterRangeError, RailvibError
 from railvib_ros.model.parameters import (
     ContactModel, Integrator, SimulationSettings, VehicleParameters)
 from railvib_ros.model.reconstruction import Reconstruction
 from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.recording import RepairReport
 
-__all__ = ['add_simulation_arguments', 'add_vehicle_arguments', 'integer_list', 'name_list',
-           'positive_float_list', 'run_cli', 'simulation_from_arguments']
+__all__ = ['add_check_arguments', 'add_simulation_arguments', 'add_vehicle_arguments',
+           'command_defaults', 'command_parser', 'COMMANDS_FILE', 'describe_repair',
+           'fill_defaults', 'integer_list', 'name_list', 'positive_float_list', 'run_cli',
+           'simulation_from_arguments']
+
+COMMANDS_FILE = 'commands.yaml'
+
+
+def command_parser(prog: str, description: str | None) -> argparse.ArgumentParser:
+    """A command's parser, its help the module docstring ``description`` as written."""
+    return argparse.ArgumentParser(prog=prog, description=description,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
 def positive_float_list(text: str) -> list[float]:
@@ -22,10 +37,56 @@ def positive_float_list(text: str) -> list[float]:
     try:
         values = [float(item) for item in text.split(',') if item.strip()]
     except ValueError:
+        values = []
+    if not values:
         raise argparse.ArgumentTypeError(f'not a comma-separated list of numbers: {text!r}')
-    if not values or any(not math.isfinite(v) or v <= 0 for v in values):
-        raise argparse.ArgumentTypeError(f'need numbers > 0: {text!r}')
-    return values
+    try:
+        return [finite_positive('each value', value) for value in values]
+    except ParameterRangeError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def command_defaults(command: str, schema: Mapping[str, Field], *,
+                     names: Sequence[str] = ()) -> dict[str, Any]:
+    """``command``'s section of ``config/commands.yaml``: its keys are the options' ``dest``,
+    checked by ``schema`` (``names``: lists of names).
+
+    Raises:
+        ConfigError: one line naming the file and the key.
+    """
+    source = config_path(COMMANDS_FILE)
+    data = load_yaml(source)
+    if command not in data:
+        raise ConfigError(f'{source}: {command}: missing key')
+    where = f'{source}: {command}'
+    check_keys(data[command], tuple(schema) + tuple(names), source=where)
+    defaults = validate({key: data[command][key] for key in schema}, schema, source=where)
+    defaults.update({key: list(config_names(where, key, data[command][key], 'names'))
+                     for key in names})
+    return defaults
+
+
+def fill_defaults(arguments: argparse.Namespace, command: str, schema: Mapping[str, Field], *,
+                  names: Sequence[str] = ()) -> None:
+    """Set every option of ``arguments`` left unset (None, or not an option) to
+    ``command``'s default (:func:`command_defaults`).
+
+    Raises:
+        ConfigError: as :func:`command_defaults`.
+    """
+    for key, value in command_defaults(command, schema, names=names).items():
+        if getattr(arguments, key, None) is None:
+            setattr(arguments, key, value)
+
+
+def describe_repair(report: RepairReport) -> str:
+    """One line: what the repair of ``report.path`` did and what the bag holds now."""
+    counts = ', '.join(f'{topic}={count}' for topic, count in report.message_counts.items())
+    if not report.repaired:
+        return f'{report.path}: complete, left as it is ({counts})'
+    torn = f', {report.discarded_bytes} bytes of a torn last record dropped' if (
+        report.discarded_bytes) else ''
+    return f'{report.path}: repaired {report.storage} bag{torn} ({counts})'
 
 
 def name_list(text: str) -> list[str]:
@@ -83,6 +144,15 @@ def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
                         help='the rail between its samples (default: from vehicle.yaml)')
 
 
+def add_check_arguments(parser: argparse.ArgumentParser, output_dir: str) -> None:
+    """Add a check command's ``--output-dir`` (default ``output_dir``) and the options of
+    :func:`add_vehicle_arguments` and :func:`add_simulation_arguments`."""
+    parser.add_argument('--output-dir', default=output_dir,
+                        help='where the figure and the table go')
+    add_vehicle_arguments(parser)
+    add_simulation_arguments(parser)
+
+
 def simulation_from_arguments(arguments: argparse.Namespace) -> tuple[
         VehicleParameters, SimulationSettings]:
     """Return the chosen preset and settings with the command-line overrides applied.
@@ -94,8 +164,11 @@ def simulation_from_arguments(arguments: argparse.Namespace) -> tuple[
     params = config.preset(arguments.preset,
                            track_support=arguments.track_support).with_elastic_layer(
         stiffness_n_per_m=arguments.ks3, damping_n_s_per_m=arguments.cs3)
-    if params.elastic_layer_stiffness_n_per_m <= 0 or params.elastic_layer_damping_n_s_per_m < 0:
-        raise ConfigError('--ks3 must be > 0 and --cs3 >= 0')
+    finite_positive('--ks3', params.elastic_layer_stiffness_n_per_m)
+    damping_n_s_per_m = params.elastic_layer_damping_n_s_per_m
+    damping_problem = non_negative(damping_n_s_per_m)
+    if damping_problem:
+        raise ConfigError(f'--cs3 {damping_problem} (got {damping_n_s_per_m!r})')
     if arguments.substeps is not None and arguments.substeps < 1:
         raise ConfigError(f'--substeps must be >= 1, got {arguments.substeps}')
     return params, config.settings(scheme=arguments.scheme, substeps=arguments.substeps,

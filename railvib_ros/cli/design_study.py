@@ -25,24 +25,27 @@ from pathlib import Path
 from typing import Sequence
 
 from railvib_ros.analysis.design import (
-    load_design, run_design, run_design_on_dask, tasks_of, timed, write_table)
-from railvib_ros.cli.common import name_list, run_cli
+    load_design, run_design, run_design_on_dask, tasks_of, write_design_table)
+from railvib_ros.analysis.grid import timed
+from railvib_ros.cli.common import command_parser, fill_defaults, name_list, run_cli
+from railvib_ros.config import Field, positive
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.track.presets import load_track_config
 
-__all__ = ['main', 'PROG']
+__all__ = ['COMMAND', 'main', 'PROG']
 
-PROG = 'railvib design-study'
-CONNECT_TIMEOUT_S = 5.0   # longest wait for a --scheduler to answer
+COMMAND = 'design-study'
+PROG = f'railvib {COMMAND}'
 
 
 def _run(arguments: argparse.Namespace) -> int:
+    fill_defaults(arguments, COMMAND, {'scheduler_connect_timeout_s': Field(float, positive)})
     if arguments.jobs < 1:
         raise ConfigError(f'--jobs must be >= 1, got {arguments.jobs}')
     if arguments.scheduler and arguments.engine != 'dask':
         raise ConfigError('--scheduler needs --engine dask')
-    design = load_design(arguments.config, seeds=arguments.seeds,
+    design = load_design(arguments.config, seed_count=arguments.seeds,
                          excitations=arguments.excitations,
                          track_supports=arguments.track_supports,
                          duration_s=arguments.duration_s)
@@ -55,14 +58,14 @@ def _run(arguments: argparse.Namespace) -> int:
         if arguments.engine == 'dask':
             rows, elapsed_s = timed(lambda: run_design_on_dask(
                 tasks, scheduler_address=arguments.scheduler, workers=arguments.jobs,
-                connect_timeout_s=CONNECT_TIMEOUT_S,
+                connect_timeout_s=arguments.scheduler_connect_timeout_s,
                 on_runs_done=bar.update,
                 on_dashboard=lambda link: print(f'Dask dashboard: {link}', file=sys.stderr)))
         else:
             rows, elapsed_s = timed(lambda: run_design(tasks, jobs=arguments.jobs,
                                                        on_runs_done=bar.update))
     out = arguments.output_dir
-    table = write_table(out / 'design_table.csv', rows)
+    table = write_design_table(out / 'design_table.csv', rows)
     from railvib_ros.analysis.design_report import (
         band_figure, map_figure, write_design_report)
 
@@ -86,8 +89,7 @@ def _run(arguments: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``design_study``."""
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser(PROG, __doc__)
     parser.add_argument('--config', help='design YAML (default: the package\'s '
                                          'design_study.yaml)')
     parser.add_argument('--vehicle-config', help='vehicle YAML (default: the package\'s)')

@@ -23,12 +23,15 @@ from typing import Sequence
 
 import numpy as np
 
-from railvib_ros.analysis.study import analysis_slice, load_study
+from railvib_ros.analysis.grid import analysis_slice
+from railvib_ros.analysis.study import load_study
 from railvib_ros.cli.common import (
-    add_simulation_arguments, add_vehicle_arguments, run_cli, simulation_from_arguments)
+    add_simulation_arguments, add_vehicle_arguments, command_parser, run_cli,
+    simulation_from_arguments)
 from railvib_ros.errors import ConfigError, InputFileError
 from railvib_ros.model.assembly import WHEEL_NAMES
-from railvib_ros.model.simulator import RunResult, VehicleSimulator
+from railvib_ros.model.outputs import RunResult
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
@@ -137,8 +140,7 @@ def _simulate(arguments: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``simulate``."""
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser(PROG, __doc__)
     parser.add_argument('input', help='front-axle irregularity CSV (position_m,left_m,right_m)')
     parser.add_argument('output', help='output CSV to write')
     add_vehicle_arguments(parser)

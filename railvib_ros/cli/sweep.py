@@ -25,12 +25,11 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
-
 from railvib_ros.analysis.study import (
     build_tasks, load_study, run_sweep, StudyDefinition, write_metrics_csv)
-from railvib_ros.cli.common import integer_list, name_list, positive_float_list, run_cli
-from railvib_ros.errors import ConfigError
+from railvib_ros.cli.common import (
+    command_parser, integer_list, name_list, positive_float_list, run_cli)
+from railvib_ros.config import finite_positive
 from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.track.presets import load_track_config
@@ -42,8 +41,7 @@ PROG = 'railvib sweep'
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the command-line parser."""
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = command_parser(PROG, __doc__)
     parser.add_argument('--study', help='study YAML (default: the package\'s study.yaml)')
     parser.add_argument('--vehicle-config', help='vehicle YAML (default: the package\'s)')
     parser.add_argument('--track-config', help='track YAML (default: the package\'s)')
@@ -82,9 +80,7 @@ def study_from_arguments(arguments: argparse.Namespace) -> StudyDefinition:
     if arguments.seeds:
         changes['seeds'] = tuple(arguments.seeds)
     if arguments.duration_s is not None:
-        if not (np.isfinite(arguments.duration_s) and arguments.duration_s > 0):
-            raise ConfigError(f'--duration-s must be > 0, got {arguments.duration_s}')
-        changes['duration_s'] = arguments.duration_s
+        changes['duration_s'] = finite_positive('--duration-s', arguments.duration_s)
     if arguments.integrator:
         changes['integrator'] = Integrator(arguments.integrator)
     return dataclasses.replace(study, **changes)

@@ -20,13 +20,16 @@ from typing import Sequence
 
 import numpy as np
 
+from railvib_ros.cli.common import fill_defaults
+from railvib_ros.config import Field, finite_positive, positive
 from railvib_ros.errors import ConfigError, ParameterRangeError
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
-__all__ = ['build_parser', 'main', 'MAX_SAMPLES', 'PROG', 'run']
+__all__ = ['build_parser', 'COMMAND', 'main', 'MAX_SAMPLES', 'PROG', 'run']
 
-PROG = 'railvib track-profile'
+COMMAND = 'track-profile'
+PROG = f'railvib {COMMAND}'
 MAX_SAMPLES = 50_000_000
 
 
@@ -37,8 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
                                'config/track.yaml preset; write CSV and a PSD plot.')
     parser.add_argument('--preset', help='preset name (default: the file\'s default_preset)')
     parser.add_argument('--config', type=Path, help='track.yaml to use (default: the package\'s)')
-    parser.add_argument('--duration-s', type=float, default=30.0,
-                        help='length of the profile in seconds of running (default 30)')
+    parser.add_argument('--duration-s', type=float,
+                        help='length of the profile in seconds of running (default: '
+                             'config/commands.yaml\'s)')
     parser.add_argument('--start-m', type=float, default=0.0,
                         help='track position of the first sample and of the fade-in (m)')
     parser.add_argument('--seed', type=int, help='override the preset\'s seed')
@@ -68,9 +72,9 @@ def run(args: argparse.Namespace) -> None:
     """
     from railvib_ros.track.plot import plot_profile_psd
 
+    fill_defaults(args, COMMAND, {'duration_s': Field(float, positive)})
     preset = load_track_config(args.config).preset(args.preset)
-    if not math.isfinite(args.duration_s) or args.duration_s <= 0.0:
-        raise ParameterRangeError(f'--duration-s must be finite and > 0 (got {args.duration_s})')
+    finite_positive('--duration-s', args.duration_s)
     if not math.isfinite(args.start_m):
         raise ParameterRangeError(f'--start-m must be finite (got {args.start_m})')
     count = int(round(args.duration_s * preset.sample_rate_hz))

@@ -8,13 +8,15 @@ import pytest
 
 from railvib_ros.analysis.defect_check import run_defect_check
 from railvib_ros.cli import defect_check
+from railvib_ros.cli.common import command_defaults
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.track.defects import DippedJoint
 from railvib_ros.track.presets import load_track_config
 
 VEHICLE = load_vehicle_config()
 TRACK = load_track_config()
-PAPER_PRESETS = [TRACK.preset(name) for name in defect_check.DEFAULT_PRESETS]
+PAPER_PRESETS = [TRACK.preset(name) for name in command_defaults(
+    defect_check.COMMAND, {}, names=('track_presets',))['track_presets']]
 
 
 @pytest.mark.parametrize('speed_m_per_s', [10.0, 22.22])

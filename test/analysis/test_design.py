@@ -9,8 +9,10 @@ import pytest
 import scipy.stats
 
 from railvib_ros.analysis.design import (
-    at_speed, load_design, METRICS, minimising_interval, PointSummary, read_table, run_design,
-    run_design_on_dask, summarise, TABLE_COLUMNS, tasks_of, write_table)
+    at_speed, load_design, METRICS, read_design_table, run_design, run_design_on_dask,
+    run_task, summarise, TABLE_COLUMNS, tasks_of, write_design_table)
+from railvib_ros.analysis.grid import rail_input, task_rail_input
+from railvib_ros.analysis.statistics import minimising_interval, PointSummary
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.track.presets import load_track_config
@@ -30,7 +32,7 @@ def _rows(values: np.ndarray, ks3: np.ndarray) -> list[dict]:
 def _summary(values: np.ndarray) -> PointSummary:
     ks3 = np.geomspace(1e6, 1e10, values.shape[0])
     return summarise(_rows(values, ks3), METRICS[0], excitation='e', track_support='rigid',
-                     speed_m_per_s=10.0, cs3_n_s_per_m=1.0, interval=0.9)
+                     speed_m_per_s=10.0, cs3_n_s_per_m=1.0, confidence=0.9)
 
 
 def test_summary_is_the_mean_the_seed_percentiles_and_the_student_interval():
@@ -72,14 +74,15 @@ def test_the_seeds_are_paired():
 
 @pytest.mark.parametrize('change, message', [
     ({'ks3_n_per_m': {'log_start': 1e8, 'log_stop': 1e6, 'count': 5}}, 'empty or inverted'),
-    ({'ks3_n_per_m': {'log_start': 1e6, 'log_stop': 1e8, 'count': 1}}, 'count must be'),
-    ({'ks3_n_per_m': []}, 'must be a non-empty list of numbers > 0'),
-    ({'seeds': 0}, 'seeds: must be in [1, 1000]'),
+    ({'ks3_n_per_m': {'log_start': 1e6, 'log_stop': 1e8, 'count': 1}},
+     'ks3_n_per_m: count: must be in [2, 200]'),
+    ({'ks3_n_per_m': []}, 'ks3_n_per_m: must be a non-empty list'),
+    ({'seed_count': 0}, 'seed_count: must be in [1, 1000]'),
     ({'cs3_n_s_per_m': [2e4, 2e4]}, 'repeated values'),
-    ({'speeds_m_per_s': [-1.0]}, 'speeds_m_per_s: must be a non-empty list of numbers > 0'),
+    ({'speeds_m_per_s': [-1.0]}, 'speeds_m_per_s: each value must be > 0'),
     ({'excitations': []}, 'excitations: must be a non-empty list'),
     ({'track_supports': 'rigid'}, 'track_supports: must be a non-empty list of track supports'),
-    ({'interval': 1.0}, 'interval: must be in (0, 1)'),
+    ({'confidence': 1.0}, 'confidence: must be in (0, 1)'),
 ])
 def test_a_bad_design_is_one_line(change, message):
     with pytest.raises(ConfigError) as caught:
@@ -107,7 +110,7 @@ def test_a_preset_with_a_band_in_hz_keeps_its_wavelengths_at_another_speed():
 def test_a_small_grid_is_the_same_on_a_local_dask_cluster():
     # dask.distributed: two single-threaded worker processes started for the test
     pytest.importorskip('dask.distributed', reason='dask.distributed not installed (optional)')
-    design = load_design(seeds=2, excitations=['fra_class_6_joint', 'fra_class_6_metro'],
+    design = load_design(seed_count=2, excitations=['fra_class_6_joint', 'fra_class_6_metro'],
                          speeds_m_per_s=[22.22], cs3_n_s_per_m=[2e3, 2e4], duration_s=6.0,
                          ks3_n_per_m={'log_start': 1e6, 'log_stop': 1e10, 'count': 3},
                          track_supports=['rigid'])
@@ -119,15 +122,15 @@ def test_a_small_grid_is_the_same_on_a_local_dask_cluster():
 
 
 def test_a_small_grid_runs_the_same_in_two_processes_and_the_table_reads_back(tmp_path):
-    design = load_design(seeds=2, excitations=['fra_class_6_joint'], duration_s=6.0,
+    design = load_design(seed_count=2, excitations=['fra_class_6_joint'], duration_s=6.0,
                          speeds_m_per_s=[22.22], cs3_n_s_per_m=[2e4],
                          ks3_n_per_m={'log_start': 1e6, 'log_stop': 1e10, 'count': 3},
                          track_supports=['rigid', 'zhai_2004'])
     tasks = tasks_of(design, VEHICLE, TRACK)
     single, pooled = run_design(tasks), run_design(tasks, jobs=2)
     assert single == pooled and len(single) == 2 * 2 * 3
-    path = write_table(tmp_path / 'table.csv', single)
-    assert read_table(path) == single
+    path = write_design_table(tmp_path / 'table.csv', single)
+    assert read_design_table(path) == single
     pandas = pytest.importorskip('pandas')
     frame = pandas.read_csv(path)
     assert list(frame.columns) == list(TABLE_COLUMNS) and len(frame) == 12
@@ -137,6 +140,15 @@ def test_a_small_grid_runs_the_same_in_two_processes_and_the_table_reads_back(tm
     frame = frame[frame['track_support'] == 'rigid']
     # the joint (4 mrad at 90 m, crossed by every axle in the run) lifts the load well above P0
     assert frame['dynamic_load_factor'].min() > 1.3
-    # two seeds are two realisations of the roughness: different hub vibration
-    by_seed = frame.groupby('seed')['hub_accel_rms_m_per_s2'].mean()
-    assert by_seed.iloc[0] != by_seed.iloc[1]
+    # two seeds are two realisations of the roughness (the joint's metrics hardly tell them
+    # apart): their rail inputs differ by as much as the roughness itself ...
+    first, second = ([task for task in tasks if task.seed == seed
+                      and task.track_support == 'rigid'][0] for seed in (1, 2))
+    rail_1 = task_rail_input(first).copy()
+    assert np.sqrt(np.mean((task_rail_input(second) - rail_1) ** 2)) > 0.5 * np.sqrt(
+        np.mean(rail_1 ** 2))
+    # ... and each seed's rows are its own input's: seed 2's task run alone, its input
+    # synthesised afresh, gives the rows the grid gave it
+    rail_input.cache_clear()
+    assert run_task(second) == [row for row in single
+                                if row['seed'] == 2 and row['track_support'] == 'rigid']

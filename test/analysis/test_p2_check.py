@@ -88,7 +88,7 @@ def test_command_writes_the_figure_and_the_table(tmp_path, capsys):
 @pytest.mark.parametrize('arguments, reason', [
     (['--track-support', 'zhai_2004'], 'one layer'),
     (['--track-support', 'slab'], 'unknown track support'),
-    (['--rigid-ks3', '-1'], '--rigid-ks3 must be > 0')])
+    (['--rigid-ks3', '-1'], '--rigid-ks3 must be a finite number > 0')])
 def test_bad_input_is_one_line(tmp_path, capsys, arguments, reason):
     assert p2_check.main(arguments + ['--output-dir', str(tmp_path)]) == 2
     err = capsys.readouterr().err

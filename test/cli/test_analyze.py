@@ -10,7 +10,8 @@ import pytest
 from railvib_ros.analysis.bag import segments
 from railvib_ros.analysis.comfort import comfort_metrics
 from railvib_ros.analysis.metrics import wheel_metrics
-from railvib_ros.cli.analyze import main, segment_rows
+from railvib_ros.analysis.bag_summary import segment_rows
+from railvib_ros.cli.analyze import main
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator

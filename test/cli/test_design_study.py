@@ -14,11 +14,11 @@ cs3_n_s_per_m: [2.0e+3, 2.0e+4]
 speeds_m_per_s: [22.22]
 excitations: [fra_class_6_metro, fra_class_6_joint]
 track_supports: [rigid, zhai_2004]
-seeds: 2
+seed_count: 2
 duration_s: 6.0
 output_step_s: 0.001
 analysis_start_s: 1.0
-interval: 0.9
+confidence: 0.9
 contact_model: linear
 ''')
     out = tmp_path / 'out'
@@ -40,7 +40,7 @@ contact_model: linear
 
 
 @pytest.mark.parametrize('arguments, reason', [
-    (['--seeds', '0'], 'seeds: must be in [1, 1000]'),
+    (['--seeds', '0'], 'seed_count: must be in [1, 1000]'),
     (['--excitations', 'cobbles'], "unknown preset 'cobbles'"),
     (['--track-supports', 'slab'], "unknown track support 'slab'"),
     (['--duration-s', '-1'], 'duration_s: must be > 0'),

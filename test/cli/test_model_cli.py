@@ -107,7 +107,7 @@ def test_simulate_rejects_bad_input_with_one_line(tmp_path, capsys):
     assert 'must increase' in capsys.readouterr().err
     _profile(bad, np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]))
     assert simulate.main([str(bad), str(tmp_path / 'o.csv'), '--ks3', '-5']) == 2
-    assert '--ks3 must be > 0' in capsys.readouterr().err
+    assert '--ks3 must be a finite number > 0' in capsys.readouterr().err
     _profile(bad, np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]))
     assert simulate.main([str(bad), str(tmp_path / 'o.csv')]) == 2
     assert 'must be longer than the axle span (20.5 m)' in capsys.readouterr().err

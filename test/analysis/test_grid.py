@@ -1,9 +1,9 @@
-"""Running study tasks grouped by rail input (railvib_ros.analysis.runs)."""
+"""Running study tasks grouped by rail input (railvib_ros.analysis.grid)."""
 from __future__ import annotations
 
 import os
 
-from railvib_ros.analysis.runs import input_groups, run_grouped
+from railvib_ros.analysis.grid import input_groups, run_grouped
 
 
 def _pid_of(task: tuple[str, int]) -> tuple[str, int, int]:
