@@ -42,9 +42,11 @@ from railvib_ros.model.parameters import Integrator
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import Reconstruction
 from railvib_ros.model.reconstruction import kernel
+from railvib_ros.model.compiled import linear_filter_bank
 from railvib_ros.model.reference import (
-    dip_wheel_samples, hertz_reference, hub_ringing_frequencies_hz, smooth_rail_errors)
-from railvib_ros.model.simulator import _run_step_by_step, linear_filter_bank, VehicleSimulator
+    dip_wheel_samples, hertz_reference, hub_ringing_frequencies_hz, run_step_by_step,
+    smooth_rail_errors)
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
@@ -117,18 +119,19 @@ def main() -> None:
 
 def hertz_cases(params, settings) -> None:
     """Hertz against Radau on two dips, and its cost on the default track."""
-    rail = kernel(settings.rail_reconstruction)
+    reconstruction = kernel(settings.rail_reconstruction)
     print(f'\n{"Hertz case":28s} {"force err (P0)":>14s} {"accel RMS err":>13s} '
           f'{"lost steps ours/Radau":>22s} {"µs/step":>8s} {"sub-steps/step":>14s}')
     steps = 250
     for depth in (2e-3, 0.4e-3):
-        wheels = dip_wheel_samples(params, rail, depth, steps)
+        wheels = dip_wheel_samples(params, reconstruction, depth, steps)
         simulator = VehicleSimulator(params=params, settings=settings)
         simulator.start_on_rail(wheels[0])
         started = time.perf_counter()
         result = simulator.run(wheels[1:])
         cost = (time.perf_counter() - started) / steps * 1e6
-        accel, force = hertz_reference(simulator.matrices, rail, wheels, settings.output_step_s)
+        accel, force = hertz_reference(simulator.matrices, reconstruction, wheels,
+                                       settings.output_step_s)
         part = slice(0, steps - 10)
         static = simulator.matrices.contact.static_load_n
         force_error = np.abs(result.contact_force_n[part] - force[part]).max() / static
@@ -141,7 +144,7 @@ def hertz_cases(params, settings) -> None:
     track = load_track_config().preset()
     _, positions, left, right = RailProfileSynthesizer.from_preset(track).stream(
         start_m=0.0).next_chunk(5000)
-    wheels = wheel_inputs_from_samples(params, positions, left, right, rail=rail)
+    wheels = wheel_inputs_from_samples(params, positions, left, right, rail=reconstruction)
     simulator = VehicleSimulator(params=params, settings=settings)
     simulator.start_on_rail(wheels[0])
     started = time.perf_counter()
@@ -175,9 +178,9 @@ def whole_runs(params, base) -> None:
         whole_ms = _best_ms(lambda simulator: simulator.run(rail), make, 7)
         matrix = make().compile(params).output_matrix
         bank_ms = _best_ms(lambda _: linear_filter_bank(matrix, per_step), make, 7)
-        stepped_ms = _best_ms(lambda simulator: _run_step_by_step(simulator, rail), make, 3)
+        stepped_ms = _best_ms(lambda simulator: run_step_by_step(simulator, rail), make, 3)
         whole, stepped = make(), make()
-        first, second = whole.run(rail), _run_step_by_step(stepped, rail)
+        first, second = whole.run(rail), run_step_by_step(stepped, rail)
         accel = np.abs(first.hub_acceleration_m_per_s2 - second.hub_acceleration_m_per_s2).max()
         force = np.abs(first.contact_force_n - second.contact_force_n).max()
         windows = _windows(matrix, rail, per_step)

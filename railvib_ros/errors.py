@@ -1,7 +1,8 @@
 """Exceptions raised by the railvib_ros core."""
 from __future__ import annotations
 
-__all__ = ['BandError', 'ConfigError', 'InputFileError', 'ParameterRangeError', 'RailvibError']
+__all__ = ['BandError', 'ConfigError', 'ConvergenceError', 'InputFileError', 'ParameterRangeError',
+           'RailvibError', 'SimulatorStateError']
 
 
 class RailvibError(Exception):
@@ -22,3 +23,11 @@ class BandError(ParameterRangeError):
 
 class InputFileError(RailvibError):
     """A data file given to a command (CSV, bag) is missing, malformed or non-finite."""
+
+
+class SimulatorStateError(RailvibError, RuntimeError):
+    """A simulator call that its state does not allow (a start after the first push)."""
+
+
+class ConvergenceError(RailvibError, RuntimeError):
+    """A nonlinear solve (Newton on the Hertz contact) did not converge."""

@@ -18,14 +18,14 @@ import numpy as np
 
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
+from railvib_ros.model.compiled import linear_filter_bank, linear_output_matrix
 from railvib_ros.model.filterbank import run_filter_banks
 from railvib_ros.model.integrator import linear_propagator, WHEEL_COUNT
 from railvib_ros.model.parameters import (
     ContactModel, SimulationSettings, VehicleParameters)
 from railvib_ros.model.reconstruction import continuation, kernel, ReconstructionKernel
-from railvib_ros.model.simulator import (
-    linear_filter_bank, linear_output_matrix, ModelOutputs)
-from railvib_ros.track.defects import WheelFlat, wheel_flat_heights
+from railvib_ros.model.outputs import ModelOutputs
+from railvib_ros.model.wheel_flats import WheelFlat, wheel_flat_heights
 from railvib_ros.threads import one_blas_thread
 
 __all__ = ['axle_rail_inputs', 'BatchResult', 'run_batch', 'UniformProfile']
@@ -104,7 +104,7 @@ def run_batch(params: VehicleParameters, settings: SimulationSettings,
         matrices = assemble(run_params)
         propagator = linear_propagator(matrices, output_step_s=settings.output_step_s,
                                        substeps=substeps, integrator=settings.integrator,
-                                       rail=reconstruction, input_samples_per_step=per_step)
+                                       kernel=reconstruction, input_samples_per_step=per_step)
         banks.append(linear_filter_bank(
             linear_output_matrix(run_params, matrices, propagator), per_step))
     count = rail.shape[0]

@@ -21,10 +21,11 @@ from typing import Sequence
 import numpy as np
 
 from railvib_ros.model.assembly import WHEEL_NAMES
-from railvib_ros.model.simulator import StepResult, VehicleSimulator
-from railvib_ros.model.wheel_inputs import WheelInputBuffer
+from railvib_ros.model.outputs import StepResult
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.track.defects import WheelFlat, wheel_flat_heights
+from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_flats import WheelFlat, wheel_flat_heights
+from railvib_ros.model.wheel_inputs import WheelInputBuffer
 
 __all__ = ['FollowedStep', 'TrackFollower']
 
@@ -46,7 +47,7 @@ class TrackFollower:
     Args:
         simulator: a new simulator (no push yet).
         trailing_m: distances of the axles behind the front axle (m).
-        wheel_flats: flats of the wheels (:mod:`railvib_ros.track.defects`), added to each
+        wheel_flats: flats of the wheels (:mod:`railvib_ros.model.wheel_flats`), added to each
             wheel's rail at the distance rolled since the segment's first sample.
     """
 

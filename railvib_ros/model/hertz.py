@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
+from railvib_ros.errors import ConvergenceError
 from railvib_ros.model.assembly import SystemMatrices
 from railvib_ros.model.integrator import polynomial_hold_transition
 from railvib_ros.model.reconstruction import ReconstructionKernel
@@ -66,17 +67,17 @@ class HertzStepper:
 
     Args:
         matrices: the assembled system.
-        rail: the rail reconstruction (its polynomial over each input interval).
+        kernel: the rail reconstruction (its polynomial over each input interval).
         interval_s: one input interval (s).
         intervals: input intervals per output step.
         tolerance_n: the error estimate (N of contact force) above which a step is refined.
     """
 
-    def __init__(self, *, matrices: SystemMatrices, rail: ReconstructionKernel,
+    def __init__(self, *, matrices: SystemMatrices, kernel: ReconstructionKernel,
                  interval_s: float, intervals: int, tolerance_n: float) -> None:
         self._matrices = matrices
         self._contact = matrices.contact
-        self._rail = rail
+        self._kernel = kernel
         self._intervals = intervals
         self._tolerance_n = tolerance_n
         self._k_h = matrices.contact.tangent_stiffness_n_per_m
@@ -93,7 +94,7 @@ class HertzStepper:
     def _level(self, load: np.ndarray, interval_s: float, level: int) -> _Level:
         m = self._matrices
         count = 2 ** level
-        degree = self._rail.degree
+        degree = self._kernel.degree
         transition, gammas = polynomial_hold_transition(
             m.mass, m.stiffness, m.damping, load, interval_s / count, max(degree, 1))
         wheels = m.contact_selection.shape[0]
@@ -134,8 +135,8 @@ class HertzStepper:
             start_rail_m: the rail heights at the step start (8, m).
             window: the step's rail samples (window × 8).
         """
-        coefficients = self._rail.coefficients.T                     # (degree + 1, window)
-        polynomials = [coefficients @ window[index:index + self._rail.window]
+        coefficients = self._kernel.coefficients.T                   # (degree + 1, window)
+        polynomials = [coefficients @ window[index:index + self._kernel.window]
                        for index in range(self._intervals)]
         dofs = self._matrices.dof_count
         start = state[:2 * dofs]
@@ -203,7 +204,7 @@ class HertzStepper:
                     jacobian = identity + level.hub_from_end * (1.5 * coefficient * root - k_h)
                     hub = hub - dgesv(jacobian, residual)[2]
                 else:
-                    raise RuntimeError('Hertz contact: Newton did not converge')
+                    raise ConvergenceError('Hertz contact: Newton did not converge')
                 x = linear + level.from_end @ remainder
                 operand[2 * dofs + flat_size:] = remainder
         return x, len(polynomials) * substeps

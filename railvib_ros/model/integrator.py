@@ -166,8 +166,8 @@ def newmark_polynomial_transition(mass: np.ndarray, stiffness: np.ndarray,
     return composed, gammas
 
 
-def compose_intervals(transition: np.ndarray, gammas: np.ndarray,
-                      rail: ReconstructionKernel, intervals: int) -> tuple[np.ndarray, np.ndarray]:
+def compose_intervals(transition: np.ndarray, gammas: np.ndarray, kernel: ReconstructionKernel,
+                      intervals: int) -> tuple[np.ndarray, np.ndarray]:
     """Compose ``intervals`` input intervals, each X⁺ = T·X + Σ_p Γ_p u_p, into one map.
 
     The rail polynomial of interval i comes from its window of samples through the
@@ -179,23 +179,23 @@ def compose_intervals(transition: np.ndarray, gammas: np.ndarray,
         of the window in time order, the m wheels of each sample together.
     """
     m = gammas.shape[2]
-    per_interval = np.einsum('wp,psm->swm', rail.coefficients, gammas).reshape(
-        gammas.shape[1], rail.window * m)
+    per_interval = np.einsum('wp,psm->swm', kernel.coefficients, gammas).reshape(
+        gammas.shape[1], kernel.window * m)
     composed = np.eye(transition.shape[0])
-    inputs = np.zeros((transition.shape[0], step_window(rail, intervals) * m))
+    inputs = np.zeros((transition.shape[0], step_window(kernel, intervals) * m))
     for index in range(intervals):
         composed = transition @ composed
         inputs = transition @ inputs
-        inputs[:, index * m:(index + rail.window) * m] += per_interval
+        inputs[:, index * m:(index + kernel.window) * m] += per_interval
     return composed, inputs
 
 
-def step_window(rail: ReconstructionKernel, intervals: int) -> int:
+def step_window(kernel: ReconstructionKernel, intervals: int) -> int:
     """Samples in the window of one output step of ``intervals`` input intervals."""
-    return rail.window + intervals - 1
+    return kernel.window + intervals - 1
 
 
-def rail_weights(rail: ReconstructionKernel, intervals: int,
+def rail_weights(kernel: ReconstructionKernel, intervals: int,
                  times: np.ndarray) -> np.ndarray:
     """Weights (len(times), window) of the step window's samples in the rail at ``times``.
 
@@ -203,9 +203,9 @@ def rail_weights(rail: ReconstructionKernel, intervals: int,
     """
     times = np.asarray(times, dtype=float)
     interval = np.clip(np.ceil(times).astype(int) - 1, 0, intervals - 1)
-    weights = np.zeros((times.size, step_window(rail, intervals)))
+    weights = np.zeros((times.size, step_window(kernel, intervals)))
     for row, (index, time) in enumerate(zip(interval, times)):
-        weights[row, index:index + rail.window] = rail.weights_at(time - index)
+        weights[row, index:index + kernel.window] = kernel.weights_at(time - index)
     return weights
 
 
@@ -233,7 +233,7 @@ class LinearPropagator:
 
 
 def linear_propagator(matrices: SystemMatrices, *, output_step_s: float, substeps: int,
-                      integrator: Integrator, rail: ReconstructionKernel,
+                      integrator: Integrator, kernel: ReconstructionKernel,
                       input_samples_per_step: int = 1) -> LinearPropagator:
     """Build the linear-contact propagator over one output step.
 
@@ -244,7 +244,7 @@ def linear_propagator(matrices: SystemMatrices, *, output_step_s: float, substep
             step); the exact propagator integrates each input interval in one piece.
         integrator: ``exact`` (matrix exponential of the rail polynomial: exact for the
             reconstructed rail) or ``newmark``.
-        rail: how the rail continues between its samples.
+        kernel: how the rail continues between its samples.
         input_samples_per_step: rail samples per output step (1 for a stream at the output
             rate, e.g. 10 for a 10 kHz stream under a 1 kHz output).
     """
@@ -254,13 +254,13 @@ def linear_propagator(matrices: SystemMatrices, *, output_step_s: float, substep
     if integrator is Integrator.EXACT:
         transition, gammas = polynomial_hold_transition(
             matrices.mass, matrices.stiffness, matrices.damping, load_map, interval_s,
-            rail.degree)
+            kernel.degree)
     else:
         transition, gammas = newmark_polynomial_transition(
             matrices.mass, matrices.stiffness, matrices.damping, load_map, interval_s,
-            substeps // input_samples_per_step, rail.degree)
-    composed, inputs = compose_intervals(transition, gammas, rail, input_samples_per_step)
-    end_weights = rail_weights(rail, input_samples_per_step,
+            substeps // input_samples_per_step, kernel.degree)
+    composed, inputs = compose_intervals(transition, gammas, kernel, input_samples_per_step)
+    end_weights = rail_weights(kernel, input_samples_per_step,
                                np.array([float(input_samples_per_step)]))[0]
     return LinearPropagator(transition=composed, input_map=inputs,
                             step_matrix=np.hstack([composed, inputs]), end_weights=end_weights)

@@ -1,7 +1,9 @@
-"""The steady-state response of the linear model to a smooth rail: the reference for accuracy.
+"""The references the model is measured against (tests and benchmarks).
 
-Solved in the frequency domain, with no time stepping and no sampled rail: it is the truth
-that every integrator and rail reconstruction is measured against (tests and benchmarks).
+The steady-state response of the linear model to a smooth rail, solved in the frequency
+domain with no time stepping and no sampled rail: the truth that every integrator and rail
+reconstruction is measured against. The nonlinear model by an independent implicit ODE solver.
+And a run pushed step by step: the reference of the whole-run path.
 """
 from __future__ import annotations
 
@@ -11,14 +13,15 @@ import numpy as np
 import scipy.integrate
 
 from railvib_ros.model.assembly import HUB_DOFS, SystemMatrices
+from railvib_ros.model.outputs import RunResult
 from railvib_ros.model.parameters import SimulationSettings, VehicleParameters
 from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
 __all__ = ['dip_wheel_samples', 'hertz_reference', 'hub_ringing_frequencies_hz', 'MultiSineRail',
-           'ringing_frequencies_hz', 'smooth_rail_errors', 'steady_state_motion',
-           'steady_state_response']
+           'ringing_frequencies_hz', 'run_step_by_step', 'smooth_rail_errors',
+           'steady_state_motion', 'steady_state_response']
 
 
 @dataclass(frozen=True)
@@ -252,3 +255,13 @@ def hub_ringing_frequencies_hz(params: VehicleParameters,
                        -inverse_mass[:, None] * matrices.damping]])
     true_hz = float(np.abs(np.linalg.eigvals(state).imag).max() / (2 * np.pi))
     return float(estimated[np.argmin(np.abs(estimated - true_hz))]), true_hz
+
+
+def run_step_by_step(simulator: VehicleSimulator, rail_heights_m: np.ndarray, *,
+                     flush: bool = True) -> RunResult:
+    """:meth:`VehicleSimulator.run` with every step pushed on its own (:meth:`push`, then
+    :meth:`flush` if ``flush``): the reference the whole-run path is tested and benchmarked
+    against."""
+    results = [result for result in map(simulator.push, np.asarray(rail_heights_m, dtype=float))
+               if result is not None]
+    return RunResult.of_steps(results + simulator.flush() if flush else results)

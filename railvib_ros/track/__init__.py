@@ -11,13 +11,14 @@ Typical use::
 """
 from __future__ import annotations
 
+from railvib_ros.track.band import Band, check_nyquist
 from railvib_ros.track.presets import TrackConfig, TrackPreset, load_track_config
+from railvib_ros.track.scaling import ScalingMode
 from railvib_ros.track.spectra import (
     SpectrumName, TrackSpectrum, fra_alignment, fra_cross_level, fra_vertical,
     german_cross_level, german_vertical, paper_eq19_vertical, per_hz, track_spectrum)
 from railvib_ros.track.synthesis import (
-    Band, RailProfileStream, RailProfileSynthesizer, ScalingMode, SpectrumValidityWarning,
-    check_nyquist, sample_positions_m)
+    RailProfileStream, RailProfileSynthesizer, SpectrumValidityWarning, sample_positions_m)
 
 __all__ = [
     'Band', 'RailProfileStream', 'RailProfileSynthesizer', 'ScalingMode', 'SpectrumName',

@@ -15,9 +15,10 @@ from typing import Any
 from railvib_ros.config import (
     Field, in_range, load_preset_file, non_negative, one_of, pick_preset, positive, validate)
 from railvib_ros.errors import ConfigError, ParameterRangeError
+from railvib_ros.track.band import Band, check_nyquist
 from railvib_ros.track.defects import defect_from_mapping, RailDefect
+from railvib_ros.track.scaling import ScalingMode
 from railvib_ros.track.spectra import SpectrumName, TrackSpectrum, track_spectrum
-from railvib_ros.track.synthesis import Band, ScalingMode, check_nyquist
 
 __all__ = ['BAND_SCHEMA', 'COMMON_SCHEMA', 'load_track_config', 'SCALING_SCHEMA',
            'SPECTRUM_SCHEMA', 'TRACK_FILE', 'TrackConfig', 'TrackPreset']

@@ -30,31 +30,27 @@ the phase carries an absolute error ~1e-7 rad, negligible for the profile.
 """
 from __future__ import annotations
 
-import enum
 import math
 import warnings
-from dataclasses import dataclass
-from typing import Callable, Sequence, TYPE_CHECKING
+from typing import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from railvib_ros.config import finite_positive
-from railvib_ros.errors import BandError, ParameterRangeError
+from railvib_ros.errors import ParameterRangeError
+from railvib_ros.track.band import Band, check_nyquist
 from railvib_ros.track.defects import rail_defect_heights, RailDefect
+from railvib_ros.track.presets import TrackPreset
+from railvib_ros.track.scaling import expected_peak_factor, ScalingMode
 from railvib_ros.track.spectra import TrackSpectrum
 
-__all__ = ['Band', 'check_nyquist', 'DEFAULT_COMPONENT_COUNT', 'EULER_GAMMA',
-           'expected_peak_factor', 'RailProfileStream', 'RailProfileSynthesizer',
-           'sample_positions_m', 'ScalingMode', 'SpectrumValidityWarning']
-
-if TYPE_CHECKING:
-    from railvib_ros.track.presets import TrackPreset
+__all__ = ['DEFAULT_COMPONENT_COUNT', 'RailProfileStream', 'RailProfileSynthesizer',
+           'sample_positions_m', 'SpectrumValidityWarning']
 
 DEFAULT_COMPONENT_COUNT = 800
 """Cosines per profile: ~35 per third octave over the FRA 1.5-300 m band (see docs)."""
 
-EULER_GAMMA = 0.5772156649015329
 _DIRECT_BLOCK = 1024       # positions per block of the direct evaluation (B×M temporaries)
 _UNIFORM_BLOCK = 512       # rows of the cached phasor table of the uniform evaluation
 # from this many samples per start the non-uniform FFT (finufft) is faster than the table
@@ -66,102 +62,6 @@ _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
 class SpectrumValidityWarning(UserWarning):
     """A synthesis band extends outside the wavelength range a spectrum is defined for."""
-
-
-class ScalingMode(str, enum.Enum):
-    """How the profile amplitude is set (the ``scaling`` key of ``config/track.yaml``)."""
-
-    NONE = 'none'  # the spectrum's own level
-    RMS = 'rms'    # expected RMS of each rail = target
-    PEAK = 'peak'  # expected largest peak of each rail over a reference length = target
-
-
-@dataclass(frozen=True)
-class Band:
-    """A band of spatial angular frequencies [low, high] in rad/m (0 < low < high)."""
-
-    low_rad_per_m: float
-    high_rad_per_m: float
-
-    def __post_init__(self) -> None:
-        """Refuse an empty, inverted or non-finite band.
-
-        Raises:
-            BandError: unless 0 < low < high < ∞.
-        """
-        low, high = self.low_rad_per_m, self.high_rad_per_m
-        if not (math.isfinite(low) and math.isfinite(high)) or low <= 0.0:
-            raise BandError(f'band edges must be finite and > 0 (got {low!r}, {high!r} rad/m)')
-        if high <= low:
-            raise BandError(f'band is empty or inverted: high edge {high:g} rad/m <= low edge '
-                            f'{low:g} rad/m (give [low, high] with low < high)')
-
-    @classmethod
-    def from_wavelengths_m(cls, shortest_m: float, longest_m: float) -> Band:
-        """Band covering wavelengths ``shortest_m``..``longest_m`` (m).
-
-        Raises:
-            BandError: for non-positive, equal or inverted wavelengths.
-        """
-        if not (math.isfinite(shortest_m) and math.isfinite(longest_m)) \
-                or shortest_m <= 0.0 or longest_m <= 0.0:
-            raise BandError(f'wavelengths must be finite and > 0 m (got {shortest_m!r}, '
-                            f'{longest_m!r})')
-        if longest_m <= shortest_m:
-            raise BandError(f'wavelength band is empty or inverted: longest {longest_m:g} m <= '
-                            f'shortest {shortest_m:g} m (give [shortest, longest])')
-        return cls(2.0 * math.pi / longest_m, 2.0 * math.pi / shortest_m)
-
-    @classmethod
-    def from_frequencies_hz(cls, low_hz: float, high_hz: float, speed_m_per_s: float) -> Band:
-        """Band of temporal frequencies ``low_hz``..``high_hz`` seen at ``speed_m_per_s``.
-
-        Ω = 2π·f/v.
-
-        Raises:
-            BandError: for non-positive, equal or inverted frequencies.
-            ParameterRangeError: for a non-positive speed.
-        """
-        speed = finite_positive('speed_m_per_s', speed_m_per_s)
-        if not (math.isfinite(low_hz) and math.isfinite(high_hz)) or low_hz <= 0.0:
-            raise BandError(f'band frequencies must be finite and > 0 Hz (got {low_hz!r}, '
-                            f'{high_hz!r})')
-        if high_hz <= low_hz:
-            raise BandError(f'frequency band is empty or inverted: high {high_hz:g} Hz <= '
-                            f'low {low_hz:g} Hz (give [low, high])')
-        return cls(2.0 * math.pi * low_hz / speed, 2.0 * math.pi * high_hz / speed)
-
-    @property
-    def wavelengths_m(self) -> tuple[float, float]:
-        """(shortest, longest) wavelength in m."""
-        return 2.0 * math.pi / self.high_rad_per_m, 2.0 * math.pi / self.low_rad_per_m
-
-    def frequencies_hz(self, speed_m_per_s: float) -> tuple[float, float]:
-        """(low, high) temporal frequency in Hz at ``speed_m_per_s``.
-
-        Raises:
-            ParameterRangeError: for a non-positive speed.
-        """
-        speed = finite_positive('speed_m_per_s', speed_m_per_s)
-        return (self.low_rad_per_m * speed / (2.0 * math.pi),
-                self.high_rad_per_m * speed / (2.0 * math.pi))
-
-
-def check_nyquist(band: Band, speed_m_per_s: float, sample_rate_hz: float) -> None:
-    """Refuse a band whose upper edge is at or above the Nyquist frequency of the sampling.
-
-    Raises:
-        ParameterRangeError: for a non-positive speed or rate.
-        BandError: if f_high = Ω_high·v/2π >= rate/2, saying which rate would work.
-    """
-    speed = finite_positive('speed_m_per_s', speed_m_per_s)
-    rate = finite_positive('sample_rate_hz', sample_rate_hz)
-    high_hz = band.frequencies_hz(speed)[1]
-    if high_hz >= rate / 2.0 * (1.0 - 1e-12):  # tolerate the Hz -> rad/m -> Hz round trip
-        raise BandError(
-            f'band upper edge {high_hz:.6g} Hz (at {speed:g} m/s) is at or above the Nyquist '
-            f'frequency {rate / 2.0:g} Hz of {rate:g} Hz sampling; use a sample rate above '
-            f'{2.0 * high_hz:.6g} Hz (e.g. simulator sub-steps) or a lower band')
 
 
 def sample_positions_m(start_m: float, count: int, speed_m_per_s: float,
@@ -181,22 +81,6 @@ def sample_positions_m(start_m: float, count: int, speed_m_per_s: float,
     step = (finite_positive('speed_m_per_s', speed_m_per_s)
             / finite_positive('rate_hz', rate_hz))
     return start_m + np.arange(int(count), dtype=float) * step
-
-
-def expected_peak_factor(zero_upcrossings: float) -> float:
-    """Expected largest peak / σ of a stationary Gaussian process over N zero up-crossings.
-
-    Davenport's asymptotic formula √(2 ln N) + γ/√(2 ln N) (γ = Euler's constant).
-
-    Raises:
-        ParameterRangeError: for N < 10 (the formula is meaningless for so few cycles).
-    """
-    if not math.isfinite(zero_upcrossings) or zero_upcrossings < 10.0:
-        raise ParameterRangeError(
-            f'peak scaling needs at least 10 zero up-crossings over the reference length (got '
-            f'{zero_upcrossings:.3g}); use a longer peak_reference_length_m or rms scaling')
-    root = math.sqrt(2.0 * math.log(zero_upcrossings))
-    return root + EULER_GAMMA / root
 
 
 def _bin_integrals(psd: Callable[[NDArray[np.float64]], NDArray[np.float64]],

@@ -11,7 +11,8 @@ import pytest
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.batch import axle_rail_inputs, run_batch
 from railvib_ros.model.parameters import ContactModel, Integrator
-from railvib_ros.model.simulator import _run_step_by_step, VehicleSimulator
+from railvib_ros.model.reference import run_step_by_step
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
@@ -25,7 +26,7 @@ def _rail(steps: int, substeps: int) -> np.ndarray:
 
 
 def _single(physical, settings, ks3, rail):
-    return _run_step_by_step(VehicleSimulator(
+    return run_step_by_step(VehicleSimulator(
         params=physical.with_elastic_layer(stiffness_n_per_m=ks3), settings=settings,
         input_samples_per_step=1 if rail.ndim == 2 else rail.shape[1]), rail)
 

@@ -12,13 +12,14 @@ from railvib_ros.model.batch import axle_rail_inputs
 from railvib_ros.model.filterbank import run_filter_banks
 from railvib_ros.model.integrator import newmark_transition
 from railvib_ros.model.parameters import Integrator
-from railvib_ros.model.simulator import _layout, linear_filter_bank, VehicleSimulator
+from railvib_ros.model.compiled import linear_filter_bank, output_layout
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
 STATE = 3 * DOF_COUNT
-RUN_ROWS = _layout(DOF_COUNT).run_rows
+RUN_ROWS = output_layout(DOF_COUNT).run_rows
 
 
 def _track_rail(params, steps: int, per_step: int = 1) -> np.ndarray:

@@ -65,7 +65,7 @@ def test_a_wheel_flat_acts_once_a_turn_on_its_wheel_as_offline():
     # the offline one (axle_rail_inputs with the same flat) to rounding
     from railvib_ros.model.batch import axle_rail_inputs
     from railvib_ros.model.assembly import WHEEL_NAMES
-    from railvib_ros.track.defects import WheelFlat
+    from railvib_ros.model.wheel_flats import WheelFlat
 
     config = load_vehicle_config()
     params = config.preset()

@@ -6,12 +6,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from railvib_ros.errors import ParameterRangeError
+from railvib_ros.errors import ParameterRangeError, SimulatorStateError
 from railvib_ros.model.assembly import HUB_DOFS
 from railvib_ros.model.batch import axle_rail_inputs
 from railvib_ros.model.parameters import ContactModel, Integrator
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.model.simulator import _joined, _run_step_by_step, VehicleSimulator
+from railvib_ros.model.outputs import RunResult
+from railvib_ros.model.reference import hertz_reference, run_step_by_step
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
@@ -88,15 +90,22 @@ def test_hertz_agrees_with_linear_for_small_irregularity(physical, hertz_setting
 
 
 def test_large_dip_makes_wheel_lose_contact(physical, hertz_settings):
-    # a 2 mm dip over 10 ms under axle 1 left only: the hub cannot follow (δ0 = 75 µm)
+    # a 2 mm dip over 10 ms under axle 1 left only (samples 100-109): the hub cannot follow
+    # (δ0 = 75 µm), flies, lands with an impact and stays on the rail after; its axle-mate
+    # may lift, no other axle's wheels feel it
     rail = np.zeros((300, 8))
     rail[100:110, 0] = -2e-3
     sim = VehicleSimulator(params=physical, settings=hertz_settings)
     result = sim.run(rail)
-    assert result.contact_lost[:, 0].any()
+    lost = result.contact_lost
     assert np.all(result.contact_force_n >= 0.0)
-    np.testing.assert_array_equal(result.contact_force_n[result.contact_lost], 0.0)
-    assert not result.contact_lost[:90].any()  # the reconstruction looks 7 samples ahead
+    np.testing.assert_array_equal(result.contact_force_n[lost], 0.0)
+    # the reconstruction looks 7 samples ahead: no loss before the rail starts to fall
+    first = int(np.argmax(lost[:, 0]))
+    assert lost[:, 0].sum() > 10 and 93 <= first <= 101, (first, lost[:, 0].sum())
+    assert not lost[:, 2:].any() and not lost[-50:].any()
+    static = sim.matrices.contact.static_load_n
+    assert result.contact_force_n[:, 0].max() > 5 * static      # an impact, not a ripple
     assert np.all(np.isfinite(result.hub_acceleration_m_per_s2))
 
 
@@ -149,7 +158,7 @@ def test_start_on_rail_is_static_equilibrium(physical, settings, hertz_settings,
     assert np.max(np.abs(result.hub_acceleration_m_per_s2)) < 1e-6
     np.testing.assert_allclose(result.contact_force_n, 77420.0, rtol=1e-9)
     assert sim.displacement[HUB_DOFS][0] == pytest.approx(1e-3, rel=1e-6)
-    with pytest.raises(RuntimeError):
+    with pytest.raises(SimulatorStateError, match='before the first push'):
         sim.start_on_rail(rail)
 
 
@@ -247,7 +256,7 @@ def test_whole_run_equals_the_step_loop(physical, settings, integrator, substeps
     whole, stepped = (VehicleSimulator(params=physical, settings=settings,
                                        input_samples_per_step=per_step) for _ in range(2))
     _assert_runs_equal(whole.run(rail, flush=flush),
-                       _run_step_by_step(stepped, rail, flush=flush))
+                       run_step_by_step(stepped, rail, flush=flush))
     assert np.abs(rail).max() > 0.02
     assert whole._bank is not None and stepped._bank is None   # the two paths were taken
     _assert_simulators_equal(whole, stepped)
@@ -256,7 +265,7 @@ def test_whole_run_equals_the_step_loop(physical, settings, integrator, substeps
         first, reference = whole.push(more[0]), stepped.push(more[0])
         np.testing.assert_allclose(first.hub_acceleration_m_per_s2,
                                    reference.hub_acceleration_m_per_s2, rtol=0, atol=1e-9)
-        _assert_runs_equal(whole.run(more[1:]), _run_step_by_step(stepped, more[1:]))
+        _assert_runs_equal(whole.run(more[1:]), run_step_by_step(stepped, more[1:]))
         _assert_simulators_equal(whole, stepped)
 
 
@@ -269,14 +278,14 @@ def test_whole_runs_across_a_stiffness_change_equal_the_step_loop(physical, sett
     settings = dataclasses.replace(settings, integrator=integrator)
     rail = _track_rail(physical, 4000)
     whole, stepped = (VehicleSimulator(params=physical, settings=settings) for _ in range(2))
-    for simulator, run in ((whole, VehicleSimulator.run), (stepped, _run_step_by_step)):
+    for simulator, run in ((whole, VehicleSimulator.run), (stepped, run_step_by_step)):
         simulator.start_on_rail(rail[0])
         run(simulator, rail[:1000], flush=False)
         simulator.set_elastic_layer(stiffness_n_per_m=2e8, damping_n_s_per_m=3e4,
                                     ramp_s=ramp_s)
     _assert_runs_equal(whole.run(rail[1000:2000], flush=False),
-                       _run_step_by_step(stepped, rail[1000:2000], flush=False))
-    _assert_runs_equal(whole.run(rail[2000:]), _run_step_by_step(stepped, rail[2000:]))
+                       run_step_by_step(stepped, rail[1000:2000], flush=False))
+    _assert_runs_equal(whole.run(rail[2000:]), run_step_by_step(stepped, rail[2000:]))
     _assert_simulators_equal(whole, stepped)
     assert whole.params.elastic_layer_stiffness_n_per_m == 2e8
 
@@ -288,16 +297,39 @@ def test_a_run_split_in_parts_equals_one_run(physical, settings):
     whole = one.run(rail)
     pieces = [parts.run(rail[:3], flush=False), parts.run(rail[3:1700], flush=False),
               parts.run(rail[1700:1700], flush=False), parts.run(rail[1700:])]
-    _assert_runs_equal(whole, _joined(pieces))
+    _assert_runs_equal(whole, RunResult.joined(pieces))
     _assert_simulators_equal(one, parts)
 
 
-def test_hertz_runs_step_by_step(physical, hertz_settings):
-    rail = _sine(1e-4, 300)
-    whole, stepped = (VehicleSimulator(params=physical, settings=hertz_settings)
-                      for _ in range(2))
-    run, reference = whole.run(rail), _run_step_by_step(stepped, rail)
-    np.testing.assert_array_equal(run.hub_acceleration_m_per_s2,
-                                  reference.hub_acceleration_m_per_s2)
-    np.testing.assert_array_equal(run.contact_force_n, reference.contact_force_n)
-    assert whole.substeps_taken == stepped.substeps_taken > 0
+def test_a_hertz_run_agrees_with_an_implicit_ode_solver(physical, hertz_settings):
+    # a 0.3 mm, 40 Hz rail unloads the wheels to ~0 N (the force swings by ~P0): the run (its
+    # steps pushed one by one, Hertz contact being nonlinear) against scipy's Radau on the same
+    # continuous rail; measured 2.3e-4 P0 and 2.7e-4 RMS (Radau at rtol 1e-6 is ~1e-7 off)
+    rail = _sine(3e-4, 100, frequency_hz=40.0)
+    simulator = VehicleSimulator(params=physical, settings=hertz_settings)
+    run = simulator.run(rail)
+    accel, force = hertz_reference(simulator.matrices, kernel(hertz_settings.rail_reconstruction),
+                                   np.vstack([np.zeros(8), rail]), hertz_settings.output_step_s,
+                                   rtol=1e-6)
+    compared = slice(0, 90)           # the run's end continues the rail: not compared
+    static = simulator.matrices.contact.static_load_n
+    assert np.abs(force[compared] - static).max() > 0.9 * static
+    force_error = np.abs(run.contact_force_n[compared] - force[compared]).max() / static
+    accel_error = np.sqrt(np.mean((run.hub_acceleration_m_per_s2[compared] - accel[compared]) ** 2)
+                          / np.mean(accel[compared] ** 2))
+    assert force_error < 2e-3 and accel_error < 2e-3, (force_error, accel_error)
+    assert simulator.substeps_taken > len(rail)   # refined where the contact is nonlinear
+
+
+def test_a_change_at_once_during_a_ramp_reports_the_installed_parameters(physical, settings):
+    # a blended step's effective Ks3 is reported until the ramp moves on; a change at once
+    # replaces the ramp, and from then on the installed values are the ones in effect
+    sim = VehicleSimulator(params=physical, settings=settings)
+    sim.run(np.zeros((20, 8)), flush=False)
+    sim.set_elastic_layer(stiffness_n_per_m=4e8, ramp_s=1.0)
+    sim.push(np.zeros(8))
+    assert 1e8 < sim.params.elastic_layer_stiffness_n_per_m < 4e8
+    sim.set_elastic_layer(stiffness_n_per_m=3e8)
+    assert sim.params.elastic_layer_stiffness_n_per_m == 3e8
+    sim.push(np.zeros(8))
+    assert sim.params.elastic_layer_stiffness_n_per_m == 3e8

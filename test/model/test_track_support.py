@@ -8,12 +8,12 @@ import pytest
 import yaml
 
 from railvib_ros.config import config_path
-from railvib_ros.errors import ConfigError
+from railvib_ros.errors import ConfigError, ParameterRangeError
 from railvib_ros.model.assembly import assemble, dof_names, DOF_COUNT, static_equilibrium
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.model.reference import dip_wheel_samples, hertz_reference
-from railvib_ros.model.simulator import _run_step_by_step, VehicleSimulator
+from railvib_ros.model.reference import dip_wheel_samples, hertz_reference, run_step_by_step
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.track_support import rail_seats_per_wheel, static_stiffness_n_per_m
 
 SUPPORTS = ('jenkins_1974', 'zhai_2004')
@@ -84,7 +84,7 @@ def test_whole_run_equals_the_step_loop_on_a_track_support(vehicle_config, suppo
     rail = 1e-5 * np.cumsum(np.random.default_rng(4).normal(size=(3000, 8)), axis=0)
     whole, stepped = (VehicleSimulator(params=params, settings=vehicle_config.simulation)
                       for _ in range(2))
-    run, reference = whole.run(rail), _run_step_by_step(stepped, rail)
+    run, reference = whole.run(rail), run_step_by_step(stepped, rail)
     np.testing.assert_allclose(run.hub_acceleration_m_per_s2,
                                reference.hub_acceleration_m_per_s2, rtol=0, atol=1e-9)
     np.testing.assert_allclose(run.contact_force_n, reference.contact_force_n, rtol=0, atol=1e-6)
@@ -118,7 +118,7 @@ def test_a_simulator_keeps_its_track_support(vehicle_config):
     simulator = VehicleSimulator(params=vehicle_config.preset('physical'),
                                  settings=vehicle_config.simulation)
     other = simulator.compile(vehicle_config.preset('physical', track_support='zhai_2004'))
-    with pytest.raises(ValueError, match='track support is fixed'):
+    with pytest.raises(ParameterRangeError, match='track support is fixed'):
         simulator.install(other)
 
 

@@ -69,12 +69,35 @@ def test_per_hz_conversion():
     assert float(per_hz(1.0, 10.0)) == pytest.approx(2 * math.pi / 10)
 
 
-def test_track_spectrum_builds_each_name():
-    assert track_spectrum('fra', fra_class=3).cross_level is not None
-    assert track_spectrum(SpectrumName.GERMAN_HIGH).cross_level is not None
+@pytest.mark.parametrize('name, options, vertical, cross_level', [
+    ('fra', {'fra_class': 3}, lambda omega: fra_vertical(omega, 3),
+     lambda omega: fra_cross_level(omega, 3)),
+    (SpectrumName.GERMAN_LOW, {}, lambda omega: german_vertical(omega, 'low'),
+     lambda omega: german_cross_level(omega, 'low')),
+    (SpectrumName.GERMAN_HIGH, {}, lambda omega: german_vertical(omega, 'high'),
+     lambda omega: german_cross_level(omega, 'high')),
+    ('paper_eq19', {'a_v_m2_rad_per_m': 1e-6, 'omega_c_rad_per_m': 0.8},
+     lambda omega: paper_eq19_vertical(omega, a_v_m2_rad_per_m=1e-6, omega_c_rad_per_m=0.8),
+     None),
+    ('smooth', {}, lambda omega: np.zeros_like(omega), None),
+])
+def test_track_spectrum_builds_each_name_from_its_formulas(name, options, vertical,
+                                                           cross_level):
+    spectrum = track_spectrum(name, **options)
+    np.testing.assert_array_equal(spectrum.vertical(OMEGA), vertical(OMEGA))
+    if cross_level is None:
+        assert spectrum.cross_level is None
+    else:
+        assert spectrum.cross_level is not None
+        np.testing.assert_array_equal(spectrum.cross_level(OMEGA), cross_level(OMEGA))
+
+
+def test_fra_forms_are_valid_over_5_to_1000_feet():
+    # the FRA spectra and the paper's eq. 19 (of the FRA form): 5-1000 ft, 0.3048 m a foot
     paper = track_spectrum('paper_eq19', a_v_m2_rad_per_m=1e-6, omega_c_rad_per_m=0.8)
-    assert paper.cross_level is None
-    assert paper.valid_wavelength_m == (1.524, 304.8)
+    for spectrum in (track_spectrum('fra', fra_class=3), paper):
+        assert spectrum.valid_wavelength_m == pytest.approx((5 * 0.3048, 1000 * 0.3048),
+                                                            rel=1e-15)
 
 
 @pytest.mark.parametrize('call, text', [

@@ -13,9 +13,10 @@ from scipy.stats import kurtosis, skew
 
 from railvib_ros.errors import BandError, ParameterRangeError
 from railvib_ros.track.spectra import per_hz, track_spectrum
+from railvib_ros.track.band import Band
+from railvib_ros.track.scaling import ScalingMode
 from railvib_ros.track.synthesis import (
-    Band, RailProfileStream, RailProfileSynthesizer, ScalingMode, SpectrumValidityWarning,
-    check_nyquist, expected_peak_factor, sample_positions_m)
+    RailProfileStream, RailProfileSynthesizer, SpectrumValidityWarning, sample_positions_m)
 
 SPEED = 22.22                                   # m/s, 80 km/h (the metro presets' speed)
 FRA_BAND = Band.from_wavelengths_m(1.524, 304.8)  # FRA validity
@@ -238,12 +239,6 @@ def test_peak_scaling_matches_the_mean_realised_peak():
     assert np.mean(peaks) == pytest.approx(2.0e-4, rel=0.10)
 
 
-def test_expected_peak_factor_is_davenport():
-    n = 1000.0
-    root = math.sqrt(2 * math.log(n))
-    assert expected_peak_factor(n) == pytest.approx(root + 0.5772156649 / root)
-
-
 def test_fade_in_starts_at_exactly_zero():
     synth = fra4(seed=3, fade_in_start_m=10.0, fade_in_length_m=50.0)
     plain = fra4(seed=3)
@@ -261,23 +256,6 @@ def test_band_above_nyquist_is_refused_with_what_would_work():
     with pytest.raises(BandError, match=r'1100 Hz .* Nyquist frequency 500 Hz .* above 2200 Hz'):
         paper(speed_m_per_s=SPEED, sample_rate_hz=1000.0)
     paper(speed_m_per_s=SPEED, sample_rate_hz=10_000.0)   # 10 kHz (sub-steps) works
-    with pytest.raises(BandError):
-        check_nyquist(Band.from_frequencies_hz(100.0, 500.0, SPEED), SPEED, 1000.0)
-
-
-@pytest.mark.parametrize('make', [
-    lambda: Band.from_wavelengths_m(10.0, 10.0),
-    lambda: Band.from_wavelengths_m(300.0, 1.5),
-    lambda: Band.from_wavelengths_m(0.0, 1.5),
-    lambda: Band.from_frequencies_hz(1100.0, 500.0, SPEED),
-    lambda: Band.from_frequencies_hz(-1.0, 500.0, SPEED),
-    lambda: Band(2.0, 1.0),
-    lambda: Band(float('nan'), 1.0),
-])
-def test_empty_inverted_or_invalid_band_is_refused(make):
-    with pytest.raises(BandError) as info:
-        make()
-    assert '\n' not in str(info.value)
 
 
 @pytest.mark.parametrize('kwargs, text', [

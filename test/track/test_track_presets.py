@@ -11,8 +11,8 @@ from railvib_ros.config import config_path
 from railvib_ros.errors import ConfigError
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.spectra import SpectrumName
-from railvib_ros.track.synthesis import (
-    RailProfileSynthesizer, ScalingMode, SpectrumValidityWarning)
+from railvib_ros.track.scaling import ScalingMode
+from railvib_ros.track.synthesis import RailProfileSynthesizer, SpectrumValidityWarning
 
 
 @pytest.fixture(scope='module')
