@@ -1,13 +1,14 @@
 """``railvib demo``: the graph end to end — stream, simulate, record, change Ks3, summarise
 the bag.
 
-Starts bag_recorder, vehicle_simulator (real time) and track_irregularity as separate
-processes in an isolated ROS domain (railvib_ros.harness.graph_runner), streams ``duration_s`` of
-track, sets ``elastic_layer_stiffness_n_per_m`` through the simulator's parameter service
-half-way, stops everything with SIGINT and analyses the bag (railvib_ros.cli.analyze): one
-summary line per wheel and Ks3 segment, a CSV and a time-history PNG. With ``--vehicles N`` a
-train of N cars (railvib_ros.protocol.graph.full_run: car1..carN, one recorder, one bag), Ks3 set
-on every car, each car analysed. Defaults come from ``config/demo.yaml``.
+Starts bag_recorder, vehicle_simulator (real time) and track_irregularity as separate processes
+in an isolated ROS domain (railvib_ros.harness.graph_runner), streams ``duration_s`` of track,
+sets ``elastic_layer_stiffness_n_per_m`` through the simulator's parameter service half-way,
+stops everything with SIGINT and analyses the bag (railvib_ros.analysis.bag_summary, as
+``railvib analyze``): one summary line per wheel and Ks3 segment, a CSV and a time-history PNG.
+With ``--vehicles N`` a train of N cars (railvib_ros.protocol.graph.full_run: car1..carN, one
+recorder, one bag), Ks3 set on every car, each car analysed. Defaults come from
+``config/demo.yaml``.
 """
 from __future__ import annotations
 
@@ -17,8 +18,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Sequence
 
+from railvib_ros.analysis.bag_summary import write_bag_analysis
 from railvib_ros.protocol import graph
-from railvib_ros.cli import analyze
 from railvib_ros.cli.common import run_cli
 from railvib_ros.config import config_path, Field, load_yaml, positive, validate
 from railvib_ros.errors import RailvibError
@@ -110,7 +111,8 @@ def _run(arguments: argparse.Namespace) -> int:
             _wait_for_steps(latest, steps // 2, runner, timeout_s=duration_s + 60.0)
             for car in cars:
                 (result,) = set_parameters(f'{car}/{graph.SIMULATOR_NODE}'.lstrip('/'),
-                                           {graph.STIFFNESS_PARAMETER: stiffness}, 10.0, context=context)
+                                           {graph.STIFFNESS_PARAMETER: stiffness}, 10.0,
+                                           context=context)
                 print(f'set Ks3 = {stiffness:g} N/m on {car or "the vehicle"} at step '
                       f'{latest[car].get("steps")}: '
                       + ('accepted' if result.successful else f'refused: {result.reason}'))
@@ -127,12 +129,11 @@ def _run(arguments: argparse.Namespace) -> int:
     if any(codes.values()):
         raise GraphError(f'a node did not exit cleanly: {codes}')
     print(f'bag: {bag}')
-    code = 0
     for car in cars:  # one analysis per vehicle, of its own step topic
         analysis = out / 'analysis' / car.strip('/') if car else out / 'analysis'
-        code = code or analyze.main([str(bag), '--output-dir', str(analysis),
-                                     '--topic', f'{car}{graph.STEP_TOPIC}'])
-    return code
+        print('\n'.join(write_bag_analysis(bag, analysis,
+                                           topic=f'{car}{graph.STEP_TOPIC}')))
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
