@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import collections
 import threading
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -54,17 +54,17 @@ class InputQueue:
     def __len__(self) -> int:
         return len(self._queue)
 
-    def put_chunk(self, labels: Sequence[str], sizes: Sequence[int],
-                  data: np.ndarray) -> CheckedChunk:
+    def put_chunk(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
         """Check one message and queue its samples; return the monitor's verdict."""
         checked = self.monitor.check(labels, sizes, data)
         if checked.samples is None:
             return checked
         rows = checked.samples.tolist()  # plain floats: unpacked per step, fastest as lists
         last = len(rows) - 1
-        samples = [QueuedSample(*row, begins_segment=checked.new_segment and index == 0,
+        samples = [QueuedSample(position_m, left_m, right_m, bridged,
+                                begins_segment=checked.new_segment and index == 0,
                                 ends_stream=checked.ends_stream and index == last)
-                   for index, row in enumerate(rows)]
+                   for index, (position_m, left_m, right_m, bridged) in enumerate(rows)]
         with self._condition:
             if checked.new_segment:
                 for _ in range(len(self._queue) % self._per_step):

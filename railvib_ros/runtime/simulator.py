@@ -171,8 +171,7 @@ class SimulatorRuntime:
             damping_n_s_per_m=target.elastic_layer_damping_n_s_per_m, ramp_s=self.ramp_s),
             self.ramp_s))
 
-    def put_chunk(self, labels: Sequence[str], sizes: Sequence[int],
-                  data: np.ndarray) -> CheckedChunk:
+    def put_chunk(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
         """One irregularity message (the subscription's thread)."""
         return self.inputs.put_chunk(labels, sizes, data)
 
