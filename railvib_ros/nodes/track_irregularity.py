@@ -35,7 +35,7 @@ from railvib_ros.nodes.parameters import (
 from railvib_ros.nodes.specs import TRACK_OVERRIDE_SPECS, TRACK_SPECS
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessGate
-from railvib_ros.protocol.stream import chunk_layout
+from railvib_ros.protocol.stream import chunk_layout, SAMPLE_FIELD_COUNT
 from railvib_ros.runtime.generator import GeneratorRuntime, synthesizer_from_parameters
 from railvib_ros.track.presets import load_track_config
 
@@ -95,7 +95,7 @@ class TrackIrregularityNode(Node):
 
     def publish_chunk(self, data: np.ndarray, *, last: bool) -> None:
         if last:  # the last chunk ends exactly at duration_s and says so
-            self._message.layout.dim = self._layout(len(data) // 4, last=True)
+            self._message.layout.dim = self._layout(len(data) // SAMPLE_FIELD_COUNT, last=True)
         self._message.data = array.array('d', data.tobytes())
         self._publisher.publish(self._message)
 

@@ -6,7 +6,7 @@ The simulator publishes it as std_msgs/Float64MultiArray on the step topic (one 
 :data:`LAYOUT_LABEL` (``step/v1``: these 35 fields in this order; another layout gets another
 id), and the field names go once, latched, on the step-layout topic as :data:`LAYOUT_JSON`,
 which the recorder records too: a bag describes itself at ~350 bytes per step, where the
-field names in every message (0.1's label :data:`FIELDS_LABEL`, still read) cost ~1 175.
+field names in every message (0.1's label :data:`LEGACY_FIELDS_LABEL`, still read) cost ~1 175.
 Layout (:data:`STEP_FIELDS`, 35 values):
 
 ====  =======================================================================
@@ -37,10 +37,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from railvib_ros.model.assembly import WHEEL_NAMES
-from railvib_ros.model.simulator import FLOOR_POINT_NAMES, ModelOutputs, StepResult
+from railvib_ros.model.outputs import FLOOR_POINT_NAMES, ModelOutputs, StepResult
 
-__all__ = ['BATCH_LABEL', 'decode_records', 'encode_record', 'FIELD_COUNT', 'FIELDS_LABEL',
-           'KNOWN_LABELS', 'LAYOUT_JSON', 'LAYOUT_LABEL', 'run_and_step_of', 'STEP_FIELDS',
+__all__ = ['BATCH_LABEL', 'decode_records', 'encode_record', 'FIELD_COUNT', 'KNOWN_LABELS',
+           'LAYOUT_JSON', 'LAYOUT_LABEL', 'LEGACY_FIELDS_LABEL', 'run_and_step_of', 'STEP_FIELDS',
            'StepRecords']
 
 STEP_FIELDS: tuple[str, ...] = (
@@ -52,13 +52,13 @@ STEP_FIELDS: tuple[str, ...] = (
     + tuple(f'{point}_m_per_s2' for point in FLOOR_POINT_NAMES)
     + ('starved', 'segment', 'bridged', 'run_id'))
 FIELD_COUNT = len(STEP_FIELDS)
-FIELDS_LABEL = 'step:' + ','.join(STEP_FIELDS)
+LEGACY_FIELDS_LABEL = 'step:' + ','.join(STEP_FIELDS)
 """The label of 0.1's records (every field name in every message); read, no longer written."""
 LAYOUT_LABEL = 'step/v1'
 """The label of each record's dimension: the layout's id."""
 LAYOUT_JSON = json.dumps({'layout': LAYOUT_LABEL, 'fields': list(STEP_FIELDS)})
 """The layout's description, published latched on the step-layout topic (std_msgs/String)."""
-KNOWN_LABELS = frozenset({LAYOUT_LABEL, FIELDS_LABEL})
+KNOWN_LABELS = frozenset({LAYOUT_LABEL, LEGACY_FIELDS_LABEL})
 """Labels of records this version reads (the same fields)."""
 BATCH_LABEL = 'batch'
 """A batch of records (the step-batch topic): two dimensions, ``batch`` (n records, stride

@@ -41,12 +41,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ['CheckedChunk', 'chunk_layout', 'encode_chunk', 'StreamCounters', 'StreamMonitor',
-           'Verdict']
+__all__ = ['CheckedChunk', 'chunk_layout', 'encode_chunk', 'SAMPLE_FIELD_COUNT',
+           'SAMPLE_FIELDS_LABEL', 'SAMPLES_LABEL', 'StreamCounters', 'StreamMonitor', 'Verdict']
 
 SAMPLES_LABEL = 'samples'
-FIELDS_LABEL = 'index,position_m,left_m,right_m'
-FIELD_COUNT = 4
+SAMPLE_FIELDS_LABEL = 'index,position_m,left_m,right_m'
+SAMPLE_FIELD_COUNT = 4
 BRIDGE_CONTEXT = 4
 """Samples on each side of a gap its bridge is fitted to."""
 _SPACING_TOLERANCE = 0.01        # relative: a speed the vehicle can change to within a chunk
@@ -66,8 +66,8 @@ def chunk_layout(sample_count: int, *, stream_id: str = '', rate_hz: float = 0.0
         label += f';rate_hz={rate_hz:.17g}'
     if ends_stream:
         label += ';end=1'
-    return [(label, sample_count, sample_count * FIELD_COUNT),
-            (FIELDS_LABEL, FIELD_COUNT, FIELD_COUNT)]
+    return [(label, sample_count, sample_count * SAMPLE_FIELD_COUNT),
+            (SAMPLE_FIELDS_LABEL, SAMPLE_FIELD_COUNT, SAMPLE_FIELD_COUNT)]
 
 
 def encode_chunk(first_index: int, positions_m: np.ndarray, left_m: np.ndarray,
@@ -178,11 +178,11 @@ class StreamMonitor:
 
     def _classify(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
         header = _header(labels[0]) if len(labels) == 2 else None
-        if header is None or labels[1] != FIELDS_LABEL or len(sizes) != 2 \
-                or sizes[1] != FIELD_COUNT:
+        if header is None or labels[1] != SAMPLE_FIELDS_LABEL or len(sizes) != 2 \
+                or sizes[1] != SAMPLE_FIELD_COUNT:
             return CheckedChunk(Verdict.MALFORMED, None, reason=f'layout {labels} {sizes}')
         count = sizes[0]
-        if count < 1 or data.size != count * FIELD_COUNT:
+        if count < 1 or data.size != count * SAMPLE_FIELD_COUNT:
             return CheckedChunk(Verdict.MALFORMED, None,
                                 reason=f'{data.size} values for {count} samples')
         if not np.isfinite(data).all():
@@ -197,7 +197,7 @@ class StreamMonitor:
                 return CheckedChunk(Verdict.RATE_MISMATCH, None,
                                     reason=f'stream at {stated:g} Hz, simulator integrates '
                                     f'{self._rate_hz:g} Hz samples')
-        rows = data.reshape(count, FIELD_COUNT)
+        rows = data.reshape(count, SAMPLE_FIELD_COUNT)
         indices, positions = rows[:, 0], rows[:, 1]
         # (ndarray methods: 1 kHz of 10-sample chunks, where numpy's wrappers cost the most)
         counting = _COUNTING[:count] if count <= _COUNTING.size else np.arange(float(count))

@@ -16,7 +16,7 @@ from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.protocol.step_record import (
-    decode_records, encode_record, FIELD_COUNT, FIELDS_LABEL)
+    decode_records, encode_record, FIELD_COUNT, LEGACY_FIELDS_LABEL)
 
 TOPIC = '/railvib/vehicle/step'
 # the first analysis_start_s (study.yaml, 1 s) of a stream segment is its settling time
@@ -60,7 +60,7 @@ def _write_mcap(path: Path, rows: np.ndarray) -> Path:
     msg_type = store.types['std_msgs/msg/Float64MultiArray']
     layout = store.types['std_msgs/msg/MultiArrayLayout'](
         dim=[store.types['std_msgs/msg/MultiArrayDimension'](
-            label=FIELDS_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)], data_offset=0)
+            label=LEGACY_FIELDS_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)], data_offset=0)
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         connection = writer.add_connection(TOPIC, msg_type.__msgtype__, typestore=store)
         for row in rows:

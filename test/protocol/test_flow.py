@@ -58,7 +58,7 @@ def test_run_and_step_are_read_from_the_serialised_record():
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-    from railvib_ros.model.simulator import StepResult
+    from railvib_ros.model.outputs import StepResult
     from railvib_ros.protocol.step_record import LAYOUT_LABEL
 
     record = np.zeros(FIELD_COUNT)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from railvib_ros.model.simulator import StepResult
+from railvib_ros.model.outputs import StepResult
 from railvib_ros.protocol.step_record import (
     decode_records, encode_record, FIELD_COUNT, STEP_FIELDS)
 
