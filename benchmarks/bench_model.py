@@ -144,7 +144,7 @@ def hertz_cases(params, settings) -> None:
     track = load_track_config().preset()
     _, positions, left, right = RailProfileSynthesizer.from_preset(track).stream(
         start_m=0.0).next_chunk(5000)
-    wheels = wheel_inputs_from_samples(params, positions, left, right, rail=reconstruction)
+    wheels = wheel_inputs_from_samples(params, positions, left, right, kernel=reconstruction)
     simulator = VehicleSimulator(params=params, settings=settings)
     simulator.start_on_rail(wheels[0])
     started = time.perf_counter()

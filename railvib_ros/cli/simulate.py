@@ -104,7 +104,7 @@ def _simulate(arguments: argparse.Namespace) -> int:
     span_m = float(trailing_distances_m(params).max())
     first = first_step_on_the_rail(samples[:, 0], span_m)
     rail = wheel_inputs_from_samples(params, samples[:, 0], samples[:, 1], samples[:, 2],
-                                     rail=kernel(settings.rail_reconstruction))[first:]
+                                     kernel=kernel(settings.rail_reconstruction))[first:]
     simulator = VehicleSimulator(params=params, settings=settings)
     simulator.start_on_rail(rail[0])  # at rest on the rail under the 8 wheels
     started = time.perf_counter()

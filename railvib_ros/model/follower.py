@@ -57,7 +57,7 @@ class TrackFollower:
         self._wheel_flats = tuple(wheel_flats)
         self._rolled_from_m = 0.0
         self._trailing_m = np.asarray(trailing_m, dtype=float)
-        self._rail = kernel(simulator.settings.rail_reconstruction)
+        self._kernel = kernel(simulator.settings.rail_reconstruction)
         self._buffer: WheelInputBuffer | None = None
         self._segment = -1
         self._starting = False
@@ -101,7 +101,7 @@ class TrackFollower:
             if self._buffer is not None:
                 steps += self.finish_segment()
             self._segment += 1
-            self._buffer = WheelInputBuffer(trailing_m=self._trailing_m, rail=self._rail)
+            self._buffer = WheelInputBuffer(trailing_m=self._trailing_m, kernel=self._kernel)
             self._starting = True
             self._fade_from = rows[0, 1:3].copy()
             self._rolled_from_m = float(rows[0, 0])

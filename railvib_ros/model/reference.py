@@ -129,7 +129,7 @@ def smooth_rail_errors(params: VehicleParameters, settings: SimulationSettings, 
     times = (np.arange(-warm, int(duration_s * rate_hz)) + 1) / rate_hz
     left, right = rail.front_axle(times)
     heights = wheel_inputs_from_samples(params, speed_m_per_s * times, left, right,
-                                        rail=kernel(settings.rail_reconstruction))
+                                        kernel=kernel(settings.rail_reconstruction))
     # start in the steady state: the slowest mode (car roll, 0.3 Hz) takes minutes to settle
     displacement, velocity = steady_state_motion(simulator.matrices, rail, 0.0)
     history = simulator.history_samples
@@ -229,7 +229,7 @@ def dip_wheel_samples(params: VehicleParameters, rail: ReconstructionKernel, dep
     inside = (positions >= 0.2) & (positions <= 0.5)
     left = np.where(inside, -0.5 * depth_m * (1 - np.cos(2 * np.pi * (positions - 0.2) / 0.3)),
                     0.0)
-    return wheel_inputs_from_samples(params, positions, left, 0.8 * left, rail=rail)
+    return wheel_inputs_from_samples(params, positions, left, 0.8 * left, kernel=rail)
 
 
 def hub_ringing_frequencies_hz(params: VehicleParameters,

@@ -33,15 +33,15 @@ class WheelInputBuffer:
     """History of the front-axle profile samples, queried at every axle's track position.
 
     Samples are pushed in increasing track position; :meth:`heights_at` reconstructs the
-    left and right rail between samples with ``rail`` and returns the 8 wheel inputs in
+    left and right rail between samples with ``kernel`` and returns the 8 wheel inputs in
     WHEEL_NAMES order (axle1_left, axle1_right, axle2_left, …).
     """
 
-    def __init__(self, *, trailing_m: np.ndarray, rail: ReconstructionKernel,
+    def __init__(self, *, trailing_m: np.ndarray, kernel: ReconstructionKernel,
                  capacity: int = 1 << 16) -> None:
         self._trailing_m = np.asarray(trailing_m, dtype=float)
-        self._rail = rail
-        self._offsets = np.arange(-rail.history, rail.lookahead + 2)
+        self._kernel = kernel
+        self._offsets = np.arange(-kernel.history, kernel.lookahead + 2)
         self._span_m = float(self._trailing_m.max())
         self._positions = np.empty(capacity)
         self._rails = np.empty((capacity, 2))        # left, right
@@ -83,7 +83,7 @@ class WheelInputBuffer:
         newest = self._positions[self._end - 1]
         keep_from = int(np.searchsorted(self._positions[self._start:self._end],
                                         newest - self._span_m, side='right')) - 1
-        keep_from -= self._rail.history
+        keep_from -= self._kernel.history
         start = self._start + max(keep_from, 0)
         count = self._end - start
         if count >= self._positions.shape[0]:
@@ -105,10 +105,10 @@ class WheelInputBuffer:
         return self._one_hot_at_samples(fraction)[..., None, :]
 
     def _one_hot_at_samples(self, fraction: np.ndarray) -> np.ndarray:
-        weights = self._rail.weights_at(fraction)
+        weights = self._kernel.weights_at(fraction)
         at_sample = (fraction < _AT_SAMPLE) | (fraction > 1.0 - _AT_SAMPLE)
         weights[at_sample] = 0.0
-        weights[at_sample, self._rail.history + (fraction[at_sample] > 0.5)] = 1.0
+        weights[at_sample, self._kernel.history + (fraction[at_sample] > 0.5)] = 1.0
         return weights
 
     def heights_at(self, front_position_m: float) -> np.ndarray:
@@ -139,13 +139,13 @@ class WheelInputBuffer:
 
 def wheel_inputs_from_samples(params: VehicleParameters, positions_m: np.ndarray,
                               left_m: np.ndarray, right_m: np.ndarray, *,
-                              rail: ReconstructionKernel) -> np.ndarray:
+                              kernel: ReconstructionKernel) -> np.ndarray:
     """Rail heights (N, 8) under each wheel for front-axle profile samples (N each).
 
     Step k has the front axle at ``positions_m[k]``; this is the same mapping the simulator
     node applies to the live stream, sample by sample.
     """
-    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params), rail=rail)
+    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(params), kernel=kernel)
     heights = np.empty((len(positions_m), 2 * AXLE_COUNT))
     for begin in range(0, len(positions_m), _BLOCK_SAMPLES):
         block = slice(begin, begin + _BLOCK_SAMPLES)

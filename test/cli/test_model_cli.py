@@ -58,7 +58,7 @@ def test_simulate_starts_with_every_axle_on_the_profile_and_equals_the_core(tmp_
     np.testing.assert_allclose(table[:, 0], 1e-3 * np.arange(1, 2001 - first), atol=1e-9)
     np.testing.assert_allclose(table[:, 1], positions[first:], atol=1e-6)
     rail = wheel_inputs_from_samples(params, positions, left, 0.5 * left,
-                                     rail=kernel(config.simulation.rail_reconstruction))
+                                     kernel=kernel(config.simulation.rail_reconstruction))
     simulator = VehicleSimulator(params=params, settings=config.simulation)
     simulator.start_on_rail(rail[first])
     expected = simulator.run(rail[first:])

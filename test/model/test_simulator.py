@@ -170,7 +170,7 @@ def test_a_ramped_stiffness_change_shows_no_switching_transient(physical, settin
     _, positions, left, right = RailProfileSynthesizer.from_preset(track).stream(
         start_m=0.0).next_chunk(4000)
     rail = wheel_inputs_from_samples(physical, positions, left, right,
-                                     rail=kernel(settings.rail_reconstruction))
+                                     kernel=kernel(settings.rail_reconstruction))
 
     def run(first, then=None, ramp_s=0.0):
         sim = VehicleSimulator(params=physical.with_elastic_layer(stiffness_n_per_m=first),

@@ -25,7 +25,7 @@ def test_trailing_axles_see_what_the_front_axle_saw(physical, rail, tolerance):
     positions = spacing * np.arange(3000)
     left = np.sin(positions)          # any smooth profile, left ≠ right
     right = np.cos(3.0 * positions)
-    heights = wheel_inputs_from_samples(physical, positions, left, right, rail=rail)
+    heights = wheel_inputs_from_samples(physical, positions, left, right, kernel=rail)
     for axle, trailing in enumerate(trailing_distances_m(physical)):
         behind = positions - trailing
         valid = behind >= 10 * spacing
@@ -41,10 +41,10 @@ def test_trailing_axles_see_what_the_front_axle_saw(physical, rail, tolerance):
 
 def test_buffer_compacts_without_changing_results(physical):
     trailing = trailing_distances_m(physical)
-    small = WheelInputBuffer(trailing_m=trailing, rail=QUINTIC, capacity=2048)
+    small = WheelInputBuffer(trailing_m=trailing, kernel=QUINTIC, capacity=2048)
     positions = 0.02222 * np.arange(10000)
     profile = np.sin(0.7 * positions)
-    expected = wheel_inputs_from_samples(physical, positions, profile, -profile, rail=QUINTIC)
+    expected = wheel_inputs_from_samples(physical, positions, profile, -profile, kernel=QUINTIC)
     for index, position in enumerate(positions):
         small.push(position, profile[index], -profile[index])
         np.testing.assert_array_equal(small.heights_at(position), expected[index])
@@ -52,7 +52,7 @@ def test_buffer_compacts_without_changing_results(physical):
 
 
 def test_buffer_too_small_for_axle_spread(physical):
-    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(physical), rail=QUINTIC,
+    buffer = WheelInputBuffer(trailing_m=trailing_distances_m(physical), kernel=QUINTIC,
                               capacity=100)
     with pytest.raises(OverflowError):
         for index in range(200):
@@ -68,12 +68,12 @@ def test_samples_pushed_ahead_in_blocks_give_the_same_heights(physical, block):
     rng = np.random.default_rng(3)
     positions = np.cumsum(rng.uniform(0.01, 0.03, 6000))
     left, right = np.sin(0.7 * positions), np.cos(1.3 * positions)
-    one_by_one = WheelInputBuffer(trailing_m=trailing, rail=QUINTIC, capacity=4096)
+    one_by_one = WheelInputBuffer(trailing_m=trailing, kernel=QUINTIC, capacity=4096)
     expected = []
     for index, position in enumerate(positions):
         one_by_one.push(position, left[index], right[index])
         expected.append(one_by_one.heights_at(position))
-    blocks = WheelInputBuffer(trailing_m=trailing, rail=QUINTIC, capacity=4096)
+    blocks = WheelInputBuffer(trailing_m=trailing, kernel=QUINTIC, capacity=4096)
     heights = []
     for begin in range(0, positions.size, block):
         part = slice(begin, begin + block)

@@ -23,7 +23,7 @@ def _watched_run(before_n_per_m: float, after_n_per_m: float, ramp_s: float):
         start_m=0.0)
     _, positions, left, right = stream.next_chunk(STEPS + 10)
     rail = wheel_inputs_from_samples(params, positions, left, right,
-                                     rail=kernel(config.simulation.rail_reconstruction))
+                                     kernel=kernel(config.simulation.rail_reconstruction))
     simulator = VehicleSimulator(params=params, settings=config.simulation)
     simulator.start_on_rail(rail[0])
     watch = TransientWatch(step_s=config.simulation.output_step_s)
