@@ -18,11 +18,20 @@ receive time; none after a recorder kill) against the
 largest of the run without a fault, and how the bag marks the fault (stream segments,
 simulator runs, bridged steps). Results: docs/ros_graph.md, "Faults".
 
-Usage: ``.venv/bin/python benchmarks/bench_faults.py [--seconds 8] [--fault-s 3] [--keep DIR]``.
+With ``--start-runs N`` it also starts the three nodes at once, no wait between the starts, in
+each of the 6 orders N times (the repetitions of
+``test/nodes/test_faults.py::test_started_at_once_in_any_order…``, run once per order in the
+suite, ``-m stress`` for all 10): ``--start-stream-s`` of track each time, and per order the
+runs whose bag holds every step from step 1 and every chunk from sample 0, and the time from
+the first start until the recorder had them all.
+
+Usage: ``.venv/bin/python benchmarks/bench_faults.py [--seconds 8] [--fault-s 3] [--keep DIR]
+[--start-runs 10] [--start-stream-s 0.3] [--only-start-orders]``.
 """
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import signal
 import tempfile
@@ -152,15 +161,88 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
         'bridged': int(records.bridged.sum())}
 
 
+def first_stream_samples(bag: Path) -> list[int]:
+    """The first sample index of every recorded irregularity chunk, in order."""
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic == graph.IRREGULARITY_TOPIC]
+        return [int(reader.deserialize(data, c.msgtype).data[0])
+                for c, _, data in reader.messages(connections=connections)]
+
+
+def start_order_run(order: tuple[str, ...], work: Path, stream_s: float) -> float | None:
+    """The three nodes started at once in ``order``; the seconds from the first start until the
+    recorder had the whole stream, or None if the bag lacks a step or a chunk (or a node
+    failed)."""
+    bag = work / 'bag'
+    full_run = graph.full_run_parameters()
+    steps = int(round(stream_s * 1000))  # the default preset's 1 kHz; every sample a step
+    chunk = full_run[TRACK].get('chunk_samples', graph_chunk_samples())
+    chunks = -(-steps // chunk)
+    parameters = {RECORDER: {'bag_path': str(bag)}, SIM: full_run[SIM],
+                  TRACK: {'duration_s': stream_s, **full_run[TRACK]}}
+    with GraphRunner(log_dir=work / 'logs') as runner:
+        started = time.monotonic()
+        for name in order:
+            runner.start(name, parameters=parameters[name])
+        try:
+            wait_until(lambda: recorded_steps(bag) >= steps and recorded_counts(bag).get(
+                graph.IRREGULARITY_TOPIC, 0) >= chunks, 60.0)
+        except TimeoutError:
+            runner.stop()
+            return None
+        took_s = time.monotonic() - started
+        codes = runner.stop()
+    if set(codes.values()) != {0}:
+        return None
+    with AnyReader([bag]) as reader:
+        rows = [np.array(reader.deserialize(data, c.msgtype).data)
+                for c, _, data in reader.messages()
+                if c.topic == graph.STEP_TOPIC]
+    indices = decode_records(np.array(rows)).step_index
+    whole = (np.array_equal(indices, np.arange(1, steps + 1))
+             and first_stream_samples(bag) == list(range(0, steps, chunk)))
+    return took_s if whole else None
+
+
+def graph_chunk_samples() -> int:
+    """The generator's chunk_samples of config/nodes.yaml."""
+    from railvib_ros.nodes.parameters import node_defaults
+
+    return int(node_defaults(TRACK)['chunk_samples'])
+
+
+def start_orders(work: Path, runs: int, stream_s: float) -> None:
+    """Each start order ``runs`` times; print the table (markdown)."""
+    print(f'\n{runs} start(s) per order, {stream_s:g} s of track each\n')
+    print('| start order | whole bags | time to the whole stream recorded, median (max) |')
+    print('|---|---|---|')
+    for order in itertools.permutations((RECORDER, SIM, TRACK)):
+        label = '-'.join(order)
+        times = [start_order_run(order, work / f'start_{label}_{run}', stream_s)
+                 for run in range(runs)]
+        done = [t for t in times if t is not None]
+        spread = f'{np.median(done):.2f} s ({max(done):.2f} s)' if done else '-'
+        print(f'| {label} | {len(done)}/{runs} | {spread} |')
+
+
 def main() -> int:
     """Run every case and print the table (markdown)."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--seconds', type=float, default=8.0, help='track streamed (s)')
     parser.add_argument('--fault-s', type=float, default=3.0, help='fault after this (s)')
     parser.add_argument('--keep', type=Path, help='keep bags and logs here')
+    parser.add_argument('--start-runs', type=int, default=0,
+                        help='also start the nodes at once in each order this many times')
+    parser.add_argument('--start-stream-s', type=float, default=0.3,
+                        help='track streamed per start-order run (s)')
+    parser.add_argument('--only-start-orders', action='store_true',
+                        help='only the start orders (--start-runs, default 10)')
     arguments = parser.parse_args()
     work = arguments.keep or Path(tempfile.mkdtemp(prefix='bench_faults_'))
     work.mkdir(parents=True, exist_ok=True)
+    if arguments.only_start_orders:
+        start_orders(work, arguments.start_runs or 10, arguments.start_stream_s)
+        return 0
     results = [run_case(fault, work, arguments.seconds, arguments.fault_s) for fault in CASES]
     reference = results[0]['peak_m_per_s2']
     print(f'{arguments.seconds:g} s of track, fault at {arguments.fault_s:g} s; largest |hub '
@@ -178,6 +260,8 @@ def main() -> int:
         after = 'not recorded' if np.isnan(peak) else f'{peak:.3g} m/s² ({peak / reference:.2f})'
         print(f'| {result["fault"]} | {result["steps"]} | {result["lost"]} | {readable} | '
               f'{after} | {marked} |')
+    if arguments.start_runs:
+        start_orders(work, arguments.start_runs, arguments.start_stream_s)
     return 0
 
 

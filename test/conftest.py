@@ -18,32 +18,108 @@ from railvib_ros.threads import limit_blas_threads
 
 limit_blas_threads()  # as the nodes and the commands run the model
 
-# tests that start processes (node executables over DDS, colcon, the demo): marked ``graph``
-_GRAPH_FILES = ('test_colcon.py', 'test_demo.py', 'test_ros2_tools.py', 'test_railvib_launch.py')
+# The ``graph`` marker (setup.cfg) goes by what a test uses: a fixture that starts processes or
+# joins DDS, or the mark on the test itself (a test that starts its own GraphRunner or process).
+# ``-m "not graph"`` is then every pure test, wherever it lives.
+GRAPH_FIXTURES = frozenset({
+    'graph_runner', 'ros_node', 'probe',               # node processes in a leased domain
+    'workspace', 'installed_env', 'ros2_tools',        # colcon, the install tree, ros2 tools
+})
+# tests outside this suite's own files that start processes without such a fixture
+_GRAPH_FILES = ('test_demo.py',)
+_GRAPH_TESTS = ('test_graph_runner.py::test_nodes_are_invisible_across_runners',)
 
 
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Mark the process-starting tests ``graph`` (``-m "not graph"``: the offline part)."""
+def is_graph_test(item: pytest.Item) -> bool:
+    """Whether ``item`` starts processes (node executables over DDS, colcon, the demo)."""
+    path = Path(str(item.fspath))
+    return (item.get_closest_marker('graph') is not None
+            or not GRAPH_FIXTURES.isdisjoint(getattr(item, 'fixturenames', ()))
+            or path.name in _GRAPH_FILES
+            or f'{path.name}::{getattr(item, "originalname", item.name)}' in _GRAPH_TESTS)
+
+
+# the tests on the colcon workspace and the installed package (its session fixtures)
+_INSTALL_FIXTURES = frozenset({'workspace', 'installed_env', 'ros2_tools'})
+
+
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the process-starting tests ``graph``; leave out the ``stress`` repetitions unless
+    the ``-m`` expression names them (``-m stress``: only them).
+
+    Under pytest-xdist (``scripts/test.sh``: ``-n 2 --dist loadgroup``) the graph tests run in
+    two groups, one worker each, one test at a time: the ones on the colcon install (built once
+    per session) and the node graphs; the pure tests fill the gaps on both workers.
+    """
     for item in items:
-        path = Path(str(item.fspath))
-        if ('nodes' in path.parts or path.name in _GRAPH_FILES
-                or 'graph_runner' in getattr(item, 'fixturenames', ())):
+        if is_graph_test(item) and item.get_closest_marker('graph') is None:
             item.add_marker(pytest.mark.graph)
+        if item.get_closest_marker('graph') is not None:
+            install = not _INSTALL_FIXTURES.isdisjoint(getattr(item, 'fixturenames', ()))
+            item.add_marker(pytest.mark.xdist_group('install' if install else 'nodes'))
+    if 'stress' in (config.getoption('markexpr', '') or ''):
+        return
+    stress = [item for item in items if item.get_closest_marker('stress') is not None]
+    if stress:
+        config.hook.pytest_deselected(items=stress)
+        items[:] = [item for item in items if item.get_closest_marker('stress') is None]
+
+
+COLCON_BUILD_S = 360.0
+"""Added to the per-test timeout (setup.cfg) of the first test on the colcon workspace: its
+setup builds the package (~1-2 min here, more on a loaded host)."""
+_BUILT: list[Path] = []  # the workspace, once built
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[None]:
+    """The test that builds the colcon workspace gets the build's time on top of its own
+    (before pytest-timeout reads the marker)."""
+    if ('workspace' in getattr(item, 'fixturenames', ()) and not _BUILT
+            and item.get_closest_marker('timeout') is None):
+        try:
+            timeout_s = float(item.config.getini('timeout') or 0.0)
+        except ValueError:  # pytest-timeout is not installed
+            timeout_s = 0.0
+        if timeout_s > 0.0:
+            item.add_marker(pytest.mark.timeout(timeout_s + COLCON_BUILD_S))
+    yield
 
 
 LOG_TAIL_CHARS = 3000
 
 
+def _node_logs(item: pytest.Item) -> list[Path]:
+    """The log files of the nodes a test ran: its GraphRunners' (under its ``tmp_path``, or
+    the ``graph_runner`` fixture's log_dir) and a launched graph's output."""
+    funcargs = getattr(item, 'funcargs', {})
+    found: list[Path] = []
+    runner = funcargs.get('graph_runner')
+    if isinstance(runner, GraphRunner) and runner.log_dir.is_dir():
+        found += sorted(runner.log_dir.glob('*.stderr'))
+    tmp_path = funcargs.get('tmp_path')
+    if isinstance(tmp_path, Path) and tmp_path.is_dir():
+        found += sorted(p for p in tmp_path.rglob('*.stderr') if p not in found)
+        found += sorted(tmp_path.glob('launch_*.log'))
+    launched = funcargs.get('launched')
+    log = getattr(launched, 'log', None)
+    if isinstance(log, Path) and log.is_file() and log not in found:
+        found.append(log)
+    return found
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Iterator[None]:
-    """A failed graph test shows the tail of every node's stderr (CI keeps nothing else)."""
+    """A failed graph test (a timeout too: pytest-timeout fails it) shows the tail of every
+    node log it made (CI keeps nothing else)."""
     outcome = yield
     report = outcome.get_result()
-    runner = getattr(item, 'funcargs', {}).get('graph_runner')
-    if report.failed and isinstance(runner, GraphRunner) and runner.log_dir.is_dir():
-        for path in sorted(runner.log_dir.glob('*.stderr')):
-            text = path.read_text(encoding='utf-8', errors='replace')[-LOG_TAIL_CHARS:]
-            report.sections.append((f'node log {path.name}', text or '(empty)'))
+    if not report.failed:
+        return
+    for path in _node_logs(item):
+        text = path.read_text(encoding='utf-8', errors='replace')[-LOG_TAIL_CHARS:]
+        report.sections.append((f'node log {path.parent.name}/{path.name}', text or '(empty)'))
 
 
 @pytest.fixture
@@ -143,6 +219,7 @@ def workspace(tmp_path_factory) -> Path:
     workspace = tmp_path_factory.mktemp('colcon_ws')
     shutil.copytree(ROOT, workspace / 'src' / graph.PACKAGE_NAME, ignore=NOT_SOURCES)
     _run_command([colcon, 'build'], workspace, build_env())
+    _BUILT.append(workspace)
     return workspace
 
 

@@ -44,28 +44,35 @@ def test_the_installed_package_and_its_config_are_imported(workspace, installed_
     assert Path(module).is_relative_to(install) and Path(config).is_relative_to(install)
 
 
+# what `colcon test` runs here: the launch test and a few quick tests of the installed package
+# (config found in its share directory, the graph description); the whole suite runs in the
+# venv, not a second time under colcon
+COLCON_TESTS = ('test/test_railvib_launch.py', 'test/test_config.py',
+                'test/protocol/test_graph.py')
+
+
 def test_colcon_test_passes_under_the_ros_install_pytest(workspace, installed_env, ros2_tools,
                                                          run_command):
     # as on a ROS 2 Kilted install: colcon test under pytest 7.4.4 with launch_testing's plugin,
-    # so the launch test in the ROS convention (test/test_railvib_launch.py) runs too; the
-    # offline part of the suite beside it (the graph tests run in the venv; this file and
-    # test_ros2_tools.py would recurse)
+    # so the launch test in the ROS convention (test/test_railvib_launch.py) runs on the
+    # install tree; a smoke test of the install, not the suite again
     lease = allocate_domain_id()
     try:
         env = graph_environment(lease.domain_id, base=installed_env)
         run_command([str(ros2_tools.launch_testing_colcon), 'test', '--pytest-args', '-q',
-                     '-p', 'no:cacheprovider', '--ignore=test/nodes',
-                     '--ignore=test/test_colcon.py', '--ignore=test/test_ros2_tools.py'],
-                    workspace, env)
+                     '-p', 'no:cacheprovider', *COLCON_TESTS], workspace, env)
     finally:
         lease.release()
     summary = run_command([str(ros2_tools.launch_testing_colcon), 'test-result', '--verbose'],
                           workspace, installed_env)
     assert ' 0 errors, 0 failures' in summary and 'Summary: 0 tests' not in summary, summary
     report = (workspace / 'build' / graph.PACKAGE_NAME / 'pytest.xml').read_text()
-    # the launch test ran (one item under launch_testing's plugin), not skipped
+    # the launch test ran (one item under launch_testing's plugin), not skipped, and the
+    # quick tests beside it ran from the source copy against the installed package
     assert 'test_railvib_launch' in report and 'skipped' not in report.split(
         'test_railvib_launch')[1].split('</testcase>')[0], report[-3000:]
+    for path in COLCON_TESTS[1:]:
+        assert Path(path).stem in report, (path, report[-3000:])
 
 
 def test_the_suite_collects_under_the_ros_install_pytest(ros2_tools, run_command):
@@ -73,9 +80,11 @@ def test_the_suite_collects_under_the_ros_install_pytest(ros2_tools, run_command
     output = run_command([str(ros2_tools.launch_testing_python), '-m', 'pytest',
                           '--collect-only', '-q', '-p', 'no:cacheprovider'], ROOT,
                          dict(os.environ))
-    # the summary line, which names collection errors ('…, 2 errors in …') if there are any
+    # the summary line, which names collection errors ('…, 2 errors in …') if there are any;
+    # the stress repetitions are collected and left out (conftest.py)
     summary = output.strip().splitlines()[-1]
-    assert re.fullmatch(r'\d+ tests collected in [\d.]+s', summary), output[-3000:]
+    assert re.fullmatch(r'\d+/\d+ tests collected \(\d+ deselected\) in [\d.]+s', summary), \
+        output[-3000:]
 
 
 def test_the_installed_executables_run_the_graph(workspace, installed_env, tmp_path):

@@ -5,6 +5,8 @@ launch`` of the installed launch file, ``ros2 param dump`` → ``--params-file``
 railvib_ros railvib analyze`` of the bag. Skipped where the tools are not in the workplace."""
 from __future__ import annotations
 
+import concurrent.futures
+import functools
 import os
 import re
 import signal
@@ -12,7 +14,7 @@ import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 import numpy as np
 import pytest
@@ -141,36 +143,60 @@ def test_ros2_topic_hz_reads_the_step_rate(launched, ros2_tools):
     assert 900.0 < np.median(rates) < 1100.0, output
 
 
-@pytest.mark.parametrize('name, text, shown', [
+LIVE_SETS = [  # in order per parameter: the first two set Ks3 in turn
     (STIFFNESS, '2.0e8', 'Double value is: 200000000.0'),  # YAML 1.1: a string, taken
     (STIFFNESS, '150000000', 'Double value is: 150000000.0'),  # an integer, taken
     ('elastic_layer_damping_n_s_per_m', '30000.0', 'Double value is: 30000.0'),
     ('stiffness_ramp_s', '0.2', 'Double value is: 0.2'),
-])
-def test_ros2_param_set_of_a_live_parameter_takes(launched, ros2_tools, name, text, shown):
-    output = _ros2(ros2_tools, launched.env, 'param', 'set', f'/{graph.SIMULATOR_NODE}', name,
-                   text)
-    assert 'Set parameter successful' in output, output
-    output = _ros2(ros2_tools, launched.env, 'param', 'get', f'/{graph.SIMULATOR_NODE}', name)
-    assert shown in output, output
-
-
-@pytest.mark.parametrize('name, text, reason', [
+]
+BAD_SETS = [
     (STIFFNESS, 'abc', f"{STIFFNESS} must be a number, got 'abc'"),
     (STIFFNESS, 'true', f'{STIFFNESS} must be a number, got True'),
     (STIFFNESS, '1.0e12', 'out of range'),
     (STIFFNESS, '.nan', 'out of range'),
     ('pacing', 'lockstep', 'Trying to set a read-only parameter: pacing'),
-])
-def test_ros2_param_set_of_a_bad_value_is_refused_with_a_reason(launched, ros2_tools, name,
-                                                                text, reason):
-    output = _ros2(ros2_tools, launched.env, 'param', 'set', f'/{graph.SIMULATOR_NODE}', name,
-                   text)
-    assert 'Setting parameter failed' in output and reason in output, output
-    described = _ros2(ros2_tools, launched.env, 'param', 'describe',
-                      f'/{graph.SIMULATOR_NODE}', name)
-    # the refused value left the parameter as it was, type included
-    assert 'Type: double' in described or name == 'pacing', described
+]
+
+
+def _at_once(calls: dict[str, Callable[[], None]]) -> None:
+    """Run independent checks, each a few ``ros2`` commands, on threads (most of a command's
+    time is its discovery wait); every failure is reported, by label."""
+    with concurrent.futures.ThreadPoolExecutor(max_workers=len(calls)) as pool:
+        futures = {label: pool.submit(call) for label, call in calls.items()}
+    failures = {label: future.exception() for label, future in futures.items()
+                if future.exception() is not None}
+    assert not failures, '\n'.join(f'{label}: {error}' for label, error in failures.items())
+
+
+def test_ros2_param_set_of_a_live_parameter_takes(launched, ros2_tools):
+    def set_and_get(name: str, text: str, shown: str) -> None:
+        output = _ros2(ros2_tools, launched.env, 'param', 'set', f'/{graph.SIMULATOR_NODE}',
+                       name, text)
+        assert 'Set parameter successful' in output, output
+        output = _ros2(ros2_tools, launched.env, 'param', 'get', f'/{graph.SIMULATOR_NODE}',
+                       name)
+        assert shown in output, output
+
+    def in_turn(sets: list[tuple[str, str, str]]) -> Callable[[], None]:
+        return lambda: [set_and_get(*case) for case in sets]
+
+    names = list(dict.fromkeys(name for name, _, _ in LIVE_SETS))
+    _at_once({name: in_turn([case for case in LIVE_SETS if case[0] == name])
+              for name in names})
+
+
+def test_ros2_param_set_of_a_bad_value_is_refused_with_a_reason(launched, ros2_tools):
+    def refused(name: str, text: str, reason: str) -> None:
+        output = _ros2(ros2_tools, launched.env, 'param', 'set', f'/{graph.SIMULATOR_NODE}',
+                       name, text)
+        assert 'Setting parameter failed' in output and reason in output, output
+        described = _ros2(ros2_tools, launched.env, 'param', 'describe',
+                          f'/{graph.SIMULATOR_NODE}', name)
+        # the refused value left the parameter as it was, type included
+        assert 'Type: double' in described or name == 'pacing', described
+
+    _at_once({f'{name} {text}': functools.partial(refused, name, text, reason)
+              for name, text, reason in BAD_SETS})
 
 
 def test_sigint_ends_the_launch_cleanly_and_railvib_analyze_reads_the_bag(

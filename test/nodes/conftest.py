@@ -1,9 +1,12 @@
 """Fixtures for the graph tests: the offline reference run and a probe on the graph."""
 from __future__ import annotations
 
+import importlib
 import json
+import signal
+import sys
 import time
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
 import pytest
@@ -13,10 +16,12 @@ from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import Float64MultiArray, String
 
 from railvib_ros.protocol import graph
-from railvib_ros.harness.graph_runner import Spinner, wait_until
+from railvib_ros.harness.graph_runner import (
+    allocate_domain_id, graph_environment, Spinner, wait_until)
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.model.simulator import RunResult, VehicleSimulator
+from railvib_ros.model.outputs import RunResult
+from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.track.presets import load_track_config
@@ -67,7 +72,7 @@ class Probe:
         self.wait_until(lambda: self._step_subscription.get_publisher_count() > 0, timeout_s)
 
     def records(self) -> np.ndarray:
-        """Step records received so far, (N, 32)."""
+        """Step records received so far, (N, FIELD_COUNT)."""
         return np.array(list(self.steps))
 
     def set_parameter(self, node_name: str, name: str, value: object,
@@ -128,7 +133,7 @@ def offline_run(*, sample_count: int, seed: int | None = None,
     positions, left, right = (np.concatenate([c[i] for c in chunks]) for i in (1, 2, 3))
     settings = vehicle.settings(scheme=scheme, substeps=substeps)
     rail = wheel_inputs_from_samples(params, positions, left, right,
-                                     rail=kernel(settings.rail_reconstruction))
+                                     kernel=kernel(settings.rail_reconstruction))
     if substeps > 1:
         rail = rail.reshape(-1, substeps, rail.shape[1])
     simulator = VehicleSimulator(params=params, settings=settings,
@@ -159,3 +164,62 @@ def recorded_counts() -> Callable[..., dict[str, int]]:
     from railvib_ros.recording import recorded_counts as counts
 
     return counts
+
+
+def node_arguments(parameters: Mapping[str, Any] | None = None) -> list[str]:
+    """The ROS arguments GraphRunner.start gives a node: the parameters file, ``-p`` overrides
+    (values as JSON)."""
+    argv = ['--ros-args', '--params-file', str(graph.parameters_file())]
+    for name, value in (parameters or {}).items():
+        argv += ['-p', f'{name}:={json.dumps(value)}']
+    return argv
+
+
+StartUp = Callable[..., tuple[int, list[str]]]
+
+
+@pytest.fixture
+def start_up(monkeypatch, capfd) -> Iterator[StartUp]:
+    """``start_up(node_name, parameters, arguments=None, **environment)``: the node's entry
+    point (its module's ``main``: ``run_node`` of the node class, as the executable runs it)
+    called in the test process with the command line GraphRunner.start gives it (or
+    ``arguments`` after the program name), in a leased domain; returns the exit code and the
+    lines written to stderr. For configurations that stop the start-up: a node that starts
+    fails the test instead of spinning. One process per node checks the same in the
+    executable (the ``..._process`` tests)."""
+    import rclpy
+
+    from railvib_ros.nodes import common
+
+    lease = allocate_domain_id()
+    monkeypatch.delenv('ROS_LOCALHOST_ONLY', raising=False)
+    for name, value in graph_environment(lease.domain_id, base={}).items():
+        monkeypatch.setenv(name, value)
+
+    def spun(executor) -> None:
+        raise AssertionError('the node started: its configuration was taken')
+
+    monkeypatch.setattr(common, 'spin_until_shutdown', spun)
+
+    def start(node_name: str, parameters: Mapping[str, Any] | None = None, *,
+              arguments: list[str] | None = None, **environment: str) -> tuple[int, list[str]]:
+        spec = graph.NODES[node_name]
+        argv = [spec.executable] + (node_arguments(parameters) if arguments is None
+                                    else arguments)
+        with monkeypatch.context() as patch:
+            patch.setattr(sys, 'argv', argv)
+            for name, value in environment.items():
+                patch.setenv(name, value)
+            mask = signal.pthread_sigmask(signal.SIG_BLOCK, [])  # run_node blocks SIGINT
+            capfd.readouterr()
+            try:
+                code = importlib.import_module(spec.module).main()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+                rclpy.try_shutdown()
+        return code, capfd.readouterr().err.strip().splitlines()
+
+    try:
+        yield start
+    finally:
+        lease.release()

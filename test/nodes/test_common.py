@@ -29,6 +29,7 @@ raise SystemExit(run_node(Broken))
 '''
 
 
+@pytest.mark.graph
 def test_a_failed_worker_thread_stops_the_node_with_exit_1():
     # a node whose stepping thread died must not stay up looking alive
     lease = allocate_domain_id()
@@ -43,46 +44,58 @@ def test_a_failed_worker_thread_stops_the_node_with_exit_1():
 
 
 @pytest.mark.parametrize('text, message', [
-    (None, '--params-file /nonexistent/nodes.yaml: No such file or directory'),
-    ('vehicle_simulator:\n  ros__parameters:\n    pacing: [\n', 'not YAML (line 4)'),
+    (None, '--params-file /nonexistent/nodes.yaml: cannot read: No such file or directory'),
+    ('vehicle_simulator:\n  ros__parameters:\n    pacing: [\n', 'not valid YAML at line 4'),
     ('vehicle_simulator:\n  - 1\n', 'expected a mapping of node names'),
 ])
-def test_a_bad_params_file_is_one_line_and_exit_2(tmp_path, text, message):
+def test_a_bad_params_file_is_one_line_and_exit_2(start_up, tmp_path, text, message):
+    # run_node in the test process (rcl reads the file in rclpy.init); the executable:
+    # test_a_bad_params_file_ends_the_process_with_one_line_and_exit_2
     path = Path('/nonexistent/nodes.yaml') if text is None else tmp_path / 'nodes.yaml'
     if text is not None:
         path.write_text(text)
-    done = _run_node(['--ros-args', '--params-file', str(path)])
-    assert done.returncode == 2
-    lines = done.stderr.strip().splitlines()
+    code, lines = start_up(graph.SIMULATOR_NODE, arguments=['--ros-args', '--params-file',
+                                                            str(path)])
+    assert code == 2
     assert len(lines) == 1 and message in lines[0], lines
 
 
-def test_a_params_file_as_launch_ros_writes_it_is_read_by_rcl(tmp_path):
+@pytest.mark.graph
+def test_a_bad_params_file_ends_the_process_with_one_line_and_exit_2(tmp_path):
+    # what rcl writes beside its error is held back in the process too: one line on stderr
+    path = tmp_path / 'nodes.yaml'
+    path.write_text('vehicle_simulator:\n  ros__parameters:\n    pacing: [\n')
+    lease = allocate_domain_id()
+    try:
+        command = resolve_command(graph.NODES[graph.SIMULATOR_NODE])
+        done = subprocess.run(command + ['--ros-args', '--params-file', str(path)],
+                              capture_output=True, text=True, timeout=60,
+                              env=graph_environment(lease.domain_id))
+    finally:
+        lease.release()
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'not valid YAML at line 4' in lines[0], lines
+    assert lines[0].startswith('vehicle_simulator: error: --params-file '), lines
+
+
+def test_a_params_file_as_launch_ros_writes_it_is_read_by_rcl(start_up, tmp_path):
     # launch_ros dumps list parameters as Python tuples: rcl reads them, so must the node (the
     # value out of range shows that the file was read and its values reached the node)
     path = tmp_path / 'launch_params.yaml'
     path.write_text('/**:\n  ros__parameters:\n    wait_for_nodes: !!python/tuple\n'
                     '    - /bag_recorder\n    substeps: 1000\n')
-    done = _run_node(['--ros-args', '--params-file', str(path)])
-    assert done.returncode == 2
-    (line,) = done.stderr.strip().splitlines()
+    code, lines = start_up(graph.SIMULATOR_NODE, arguments=['--ros-args', '--params-file',
+                                                            str(path)])
+    assert code == 2
+    (line,) = lines
     assert line.startswith('vehicle_simulator: error: vehicle_simulator: parameter substeps: ')
     assert 'out of range' in line and '1000' in line
 
 
-def test_a_config_dir_that_does_not_exist_is_refused():
-    done = _run_node([], RAILVIB_CONFIG_DIR='/nonexistent')
-    assert done.returncode == 2
-    assert done.stderr.strip() == ('vehicle_simulator: error: RAILVIB_CONFIG_DIR=/nonexistent: '
-                                   'not a directory')
-
-
-def _run_node(arguments, **environment):
-    """Run the simulator executable in its own domain; return the finished process."""
-    lease = allocate_domain_id()
-    try:
-        command = resolve_command(graph.NODES[graph.SIMULATOR_NODE])
-        return subprocess.run(command + arguments, capture_output=True, text=True, timeout=60,
-                              env={**graph_environment(lease.domain_id), **environment})
-    finally:
-        lease.release()
+def test_a_config_dir_that_does_not_exist_is_refused(start_up):
+    code, lines = start_up(graph.SIMULATOR_NODE, arguments=[],
+                           RAILVIB_CONFIG_DIR='/nonexistent')
+    assert code == 2
+    assert lines == ['vehicle_simulator: error: RAILVIB_CONFIG_DIR=/nonexistent: '
+                     'not a directory']

@@ -33,28 +33,33 @@ def _first_stream_sample(bag: Path) -> list[int]:
                 for c, _, data in reader.messages(connections=connections)]
 
 
-@pytest.mark.parametrize('order', list(itertools.permutations((RECORDER, SIM, TRACK))),
-                         ids='-'.join)
+ORDERS = list(itertools.permutations((RECORDER, SIM, TRACK)))
+# run 0 of each order in the suite; the other START_RUNS - 1 under -m stress (and
+# benchmarks/bench_faults.py --start-runs)
+RUNS = [0] + [pytest.param(run, marks=pytest.mark.stress) for run in range(1, START_RUNS)]
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize('run', RUNS, ids=lambda run: f'run{run}')
+@pytest.mark.parametrize('order', ORDERS, ids='-'.join)
 def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(
-        tmp_path, order, recorded_counts):
+        tmp_path, order, run, recorded_counts):
     # the handshake (railvib_ros.protocol.readiness): the generator streams once the simulator and
     # the recorder are matched with it and with each other, whoever starts first
     full_run = graph.full_run_parameters()
-    parameters = {RECORDER: {}, SIM: full_run[SIM],
+    bag = tmp_path / 'bag'
+    parameters = {RECORDER: {'bag_path': str(bag)}, SIM: full_run[SIM],
                   TRACK: {'duration_s': STREAM_S, **full_run[TRACK]}}
-    for run in range(START_RUNS):
-        bag = tmp_path / f'bag{run}'
-        parameters[RECORDER] = {'bag_path': str(bag)}
-        with GraphRunner(log_dir=tmp_path / f'logs{run}') as runner:
-            for name in order:  # no wait between the starts
-                runner.start(name, parameters=parameters[name])
-            wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= STEPS
-                       and recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 30,
-                       timeout_s=60.0)
-            assert runner.stop() == {RECORDER: 0, SIM: 0, TRACK: 0}, run
-        records = read_step_records(bag)
-        np.testing.assert_array_equal(records.step_index, np.arange(1, STEPS + 1))
-        assert _first_stream_sample(bag) == list(range(0, int(STREAM_S * RATE_HZ), CHUNK)), run
+    with GraphRunner(log_dir=tmp_path / 'logs') as runner:
+        for name in order:  # no wait between the starts
+            runner.start(name, parameters=parameters[name])
+        wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= STEPS
+                   and recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 30,
+                   timeout_s=60.0)
+        assert runner.stop() == {RECORDER: 0, SIM: 0, TRACK: 0}
+    records = read_step_records(bag)
+    np.testing.assert_array_equal(records.step_index, np.arange(1, STEPS + 1))
+    assert _first_stream_sample(bag) == list(range(0, int(STREAM_S * RATE_HZ), CHUNK))
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

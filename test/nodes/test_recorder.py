@@ -21,7 +21,7 @@ N_CHUNKS = 30
 def step_message(k: int) -> Float64MultiArray:
     """Aggregated step message ``k``: field i holds k + i / 100."""
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=step_record.FIELDS_LABEL,
+    msg.layout.dim = [MultiArrayDimension(label=step_record.LEGACY_FIELDS_LABEL,
                                           size=step_record.FIELD_COUNT,
                                           stride=step_record.FIELD_COUNT)]
     msg.data = [k + i / 100 for i in range(step_record.FIELD_COUNT)]
@@ -101,7 +101,7 @@ def test_step_records_from_batches_are_the_step_topics_messages(
     publisher = ros_node.create_publisher(Float64MultiArray, graph.STEP_BATCH_TOPIC, STREAM_QOS)
     wait_for_subscribers(publisher, 1, timeout_s=15.0)
     publisher.publish(batch_message(1, 100))
-    publisher.publish(batch_message(101, 3, layout_label=step_record.FIELDS_LABEL))
+    publisher.publish(batch_message(101, 3, layout_label=step_record.LEGACY_FIELDS_LABEL))
     publisher.publish(batch_message(101, 37))
     time.sleep(1.0)  # reliable delivery of the tail before the recorder is stopped
     assert graph_runner.stop() == {graph.RECORDER_NODE: 0}
@@ -155,13 +155,25 @@ def test_parameters_are_read_only(graph_runner: GraphRunner, tmp_path: Path) -> 
     ({'bag_path': '/proc/railvib_bag'}, 'bag_path: [Errno 2]'),
     ({'topics': []}, 'topics: nothing to record'),
 ])
-def test_config_error_is_one_line_and_exit_2(graph_runner: GraphRunner, tmp_path: Path,
-                                             override: dict, message: str) -> None:
-    node = graph_runner.start(graph.RECORDER_NODE,
-                              parameters={'bag_path': str(tmp_path / 'bag'), **override})
-    assert node.process.wait(timeout=30) == 2
+def test_config_error_is_one_line_and_exit_2(start_up, tmp_path: Path, override: dict,
+                                             message: str) -> None:
+    # the executable's entry point in the test process (the process: the test below)
+    code, lines = start_up(graph.RECORDER_NODE, {'bag_path': str(tmp_path / 'bag'), **override})
+    assert code == 2 and len(lines) == 1 and message in lines[0], (code, lines)
+    assert lines[0].startswith(f'{graph.RECORDER_NODE}: error: '), lines
+    assert not (tmp_path / 'bag').exists()  # no bag begun
+
+
+def test_config_error_ends_the_process_with_one_line_and_exit_2(
+        graph_runner: GraphRunner, tmp_path: Path) -> None:
+    node = graph_runner.start(graph.RECORDER_NODE, parameters={
+        'bag_path': str(tmp_path / 'bag'), 'storage': 'zip'})
+    assert node.process.wait(timeout=60) == 2
     lines = node.stderr().strip().splitlines()
+    message = "storage must be one of mcap, sqlite3, got 'zip'"
     assert len(lines) == 1 and message in lines[0], lines
+    assert lines[0].startswith(f'{graph.RECORDER_NODE}: error: '), lines
+    assert not (tmp_path / 'bag').exists()
 
 
 def test_mcap_ros2_support_decodes_the_bag(graph_runner: GraphRunner, ros_node,

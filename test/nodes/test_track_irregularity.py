@@ -22,7 +22,7 @@ from railvib_ros.harness.graph_runner import CLIENT_NODE, GraphRunner, Spinner, 
 from railvib_ros.nodes.common import STREAM_QOS
 from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.nodes.parameters import node_defaults
-from railvib_ros.protocol.stream import FIELDS_LABEL, SAMPLES_LABEL
+from railvib_ros.protocol.stream import SAMPLE_FIELDS_LABEL, SAMPLES_LABEL
 from railvib_ros.track.defects import IsolatedDip
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
@@ -125,7 +125,7 @@ def test_stream_is_the_synthesizers_stream(graph_runner, probe):
     assert stream_label.endswith(';rate_hz=1000')
     for count, (labels, sizes, data, _) in enumerate(chunks, start=1):
         end = ';end=1' if count == len(chunks) else ''
-        assert labels == [stream_label + end, FIELDS_LABEL]
+        assert labels == [stream_label + end, SAMPLE_FIELDS_LABEL]
         assert sizes == [data.size // 4, 4] and data.size % 4 == 0
     assert [sizes[0] for _, sizes, _, _ in chunks] == [CHUNK] * 50 + [5]
     samples = reader.samples()
@@ -175,19 +175,21 @@ def test_pacing_follows_rate_scale(graph_runner, probe, rate_scale, duration_s):
     chunks = reader.snapshot()
     first_index = np.array([chunk[2][0] for chunk in chunks])
     received = np.array([chunk[3] for chunk in chunks])
-    # after the lead burst (plus 0.2 s of margin) samples arrive at rate x rate_scale per
-    # second of wall time; a least-squares slope is robust to the stalls of a loaded machine
+    # after the lead burst (plus 0.2 s of margin) chunk k is due at the schedule's start +
+    # its first index / (rate x rate_scale): its lag behind that is the schedule's offset plus
+    # its delivery delay. A stall of the host (50-200 ms several times per 10 s here, longer
+    # on a loaded one) delays some chunks, which then catch up; the most promptly delivered
+    # chunk of the first fifth and of the last show the schedule itself
     steady = first_index >= (LEAD_S + 0.2 * rate_scale) * DEFAULT_RATE_HZ
     rate = rate_scale * DEFAULT_RATE_HZ
-    slope = np.polyfit(received[steady] - received[steady][0], first_index[steady], 1)[0]
-    assert slope == pytest.approx(rate, rel=0.1)
-    # no drift: the chunks' lag behind that schedule is the same at the end as at the start,
-    # to 10 % of the time, on the medians of the first and last fifth (a stall of the host,
-    # 50-200 ms several times per 10 s here, delays a few chunks, which then catch up)
-    lag = received[steady] - first_index[steady] / rate
+    index, at = first_index[steady], received[steady]
+    lag = at - index / rate
     fifth = max(1, lag.size // 5)
-    span = received[steady][-1] - received[steady][0]
-    assert abs(np.median(lag[-fifth:]) - np.median(lag[:fifth])) <= 0.1 * span
+    early = int(np.argmin(lag[:fifth]))
+    late = lag.size - fifth + int(np.argmin(lag[-fifth:]))
+    measured = (index[late] - index[early]) / (at[late] - at[early])
+    # the rate, and no drift: the promptest chunks' lag the same at the end as at the start
+    assert measured == pytest.approx(rate, rel=0.1), (measured, lag[early], lag[late])
     if rate_scale == 1.0:
         # the lead: the stream runs lead_s of track ahead of the wall clock (from the first
         # chunk's arrival); any chunk delivered without delay shows all of it, none more (a
@@ -239,12 +241,19 @@ def test_nothing_is_published_before_every_waited_for_node_is_ready(graph_runner
     ({'scaling': 'rms'}, 'scaling rms needs scaling_target_m'),  # fra presets: no target
     ({'track_config_file': '/nonexistent/track.yaml'}, 'cannot read'),
 ])
-def test_bad_configuration_stops_start_up_with_one_line(graph_runner, override, message):
-    node = graph_runner.start(TRACK, parameters=override)
-    assert node.process.wait(timeout=30) == 2
+def test_bad_configuration_stops_start_up_with_one_line(start_up, override, message):
+    # the executable's entry point in the test process (the process: the test below)
+    code, lines = start_up(TRACK, override)
+    assert code == 2 and len(lines) == 1 and message in lines[0], (code, lines)
+    assert lines[0].startswith('track_irregularity: error: '), lines
+
+
+def test_bad_configuration_ends_the_process_with_one_line_and_exit_2(graph_runner):
+    node = graph_runner.start(TRACK, parameters={'track_preset': 'bumpy'})
+    assert node.process.wait(timeout=60) == 2
     lines = node.stderr().strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], lines
-    assert lines[0].startswith('track_irregularity') and 'error:' in lines[0], lines
+    assert len(lines) == 1 and "unknown preset 'bumpy'" in lines[0], lines
+    assert lines[0].startswith('track_irregularity: error: ') and node.stdout() == '', lines
 
 
 def test_preset_outside_the_spectrum_validity_only_warns(graph_runner, probe):
