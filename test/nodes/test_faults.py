@@ -8,7 +8,6 @@ from __future__ import annotations
 import itertools
 import os
 import signal
-import time
 from pathlib import Path
 
 import numpy as np
@@ -98,8 +97,9 @@ def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
     # a new simulator joins the running stream mid-way: a new run (run id), its rail faded in
     # from its first heights; nothing beyond the unfaulted run's peak (the offline core on the
     # same stream)
-    # the new process needs 2-5 s to start and be discovered: the stream outlasts that
-    bag, seconds = tmp_path / 'bag', 12.0
+    # the new process needs 2-5 s to start and be discovered (more on a loaded host): the
+    # stream outlasts that by far; the test ends once the new run has 2 s of steps
+    bag, seconds = tmp_path / 'bag', 30.0
     consumers = {'wait_for_nodes': [RECORDER, CLIENT_NODE]}
     graph_runner.start(RECORDER, parameters={'bag_path': str(bag)})
     simulator = graph_runner.start(SIM, parameters=consumers)
@@ -111,17 +111,13 @@ def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
     graph_runner.nodes.pop(SIM)
     graph_runner.start(SIM, parameters=consumers)  # steps once the recorder and probe match
     first_run = probe.steps[0][34]
-    probe.wait_until(lambda: probe.steps[-1][34] != first_run, timeout_s=60.0,
-                     describe=lambda: f'{len(probe.steps)} steps, all of the first run')
-    count = {'steps': -1, 'at': time.monotonic()}
 
-    def ended() -> bool:
-        if len(probe.steps) != count['steps']:
-            count.update(steps=len(probe.steps), at=time.monotonic())
-        return time.monotonic() - count['at'] > 1.5
+    def second_run_steps() -> int:
+        return sum(1 for step in list(probe.steps) if step[34] != first_run)
 
-    probe.wait_until(ended, timeout_s=30.0)
-    probe.wait(1.0)  # the recorder's tail
+    probe.wait_until(lambda: second_run_steps() >= 2000, timeout_s=60.0,
+                     describe=lambda: f'{len(probe.steps)} steps, {second_run_steps()} of '
+                     'the second run')
     codes = graph_runner.stop()
     assert codes == {RECORDER: 0, TRACK: 0, SIM: 0}, codes
     records = read_step_records(bag)
