@@ -24,16 +24,13 @@ import scipy.linalg
 
 from railvib_ros.model.contact import HertzContact
 from railvib_ros.model.parameters import VehicleParameters
+from railvib_ros.model.wheels import AXLE_COUNT, SIDES, WHEEL_NAMES
 
 __all__ = ['assemble', 'AXLE_COUNT', 'axle_offsets_m', 'DOF_COUNT', 'DOF_INDEX',
            'DOF_NAMES', 'dof_names', 'dominant_dof', 'Element', 'ElementKind', 'elements',
            'HUB_DOFS', 'mass_matrix', 'modal_frequencies_hz', 'SIDES', 'static_equilibrium',
            'StaticEquilibrium', 'SystemMatrices', 'WHEEL_NAMES']
 
-SIDES = ('left', 'right')
-AXLE_COUNT = 4
-WHEEL_NAMES: tuple[str, ...] = tuple(
-    f'axle{axle}_{side}' for axle in range(1, AXLE_COUNT + 1) for side in SIDES)
 DOF_NAMES: tuple[str, ...] = (
     ('car_bounce', 'car_pitch', 'car_roll')
     + tuple(f'bogie{i}_{m}' for i in (1, 2) for m in ('bounce', 'pitch', 'roll'))

@@ -11,7 +11,7 @@ from typing import Generic, Sequence, TypeVar
 
 import numpy as np
 
-from railvib_ros.model.assembly import WHEEL_NAMES
+from railvib_ros.model.wheels import WHEEL_NAMES
 
 __all__ = ['FLOOR_POINT_NAMES', 'ModelOutputs', 'OUTPUT_FIELDS', 'RunResult', 'StepResult']
 

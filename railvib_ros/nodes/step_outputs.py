@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-from railvib_ros.model.assembly import WHEEL_NAMES
+from railvib_ros.model.wheels import WHEEL_NAMES
 from railvib_ros.model.follower import FollowedStep
 from railvib_ros.nodes.common import CLOCK_QOS, LATCHED_QOS, stream_publisher
 from railvib_ros.nodes.serialized import SerializedMessage, STAMP_FIELDS, step_record_message

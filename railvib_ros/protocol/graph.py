@@ -16,7 +16,7 @@ import yaml
 from railvib_ros.config import config_path, Field, in_range, load_yaml, non_negative, validate
 from railvib_ros.config import PACKAGE_NAME  # noqa: F401 - re-exported
 from railvib_ros.errors import ConfigError
-from railvib_ros.model.assembly import WHEEL_NAMES
+from railvib_ros.model.wheels import WHEEL_NAMES
 
 __all__ = ['ABSOLUTE_TOPICS', 'ACCEL_STAMPED', 'CLOCK', 'CLOCK_TOPIC', 'contact_force_topic',
            'DAMPING_PARAMETER', 'DIAGNOSTIC_ARRAY', 'DIAGNOSTICS_TOPIC', 'FLOAT64_MULTI_ARRAY',

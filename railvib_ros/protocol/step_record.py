@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railvib_ros.model.assembly import WHEEL_NAMES
+from railvib_ros.model.wheels import WHEEL_NAMES
 from railvib_ros.model.outputs import FLOOR_POINT_NAMES, ModelOutputs, StepResult
 
 __all__ = ['BATCH_LABEL', 'decode_records', 'encode_record', 'FIELD_COUNT', 'KNOWN_LABELS',

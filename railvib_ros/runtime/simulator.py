@@ -35,7 +35,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 
 from railvib_ros.errors import ConfigError, ParameterRangeError
-from railvib_ros.model.assembly import WHEEL_NAMES
+from railvib_ros.model.wheels import WHEEL_NAMES
 from railvib_ros.model.follower import FollowedStep, TrackFollower
 from railvib_ros.model.parameters import SimulationSettings, VehicleParameters
 from railvib_ros.model.presets import load_vehicle_config, VehicleConfig
