@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -18,6 +19,14 @@ from railvib_ros.threads import limit_blas_threads
 
 limit_blas_threads()  # as the nodes and the commands run the model
 
+# A shell starts a background job (`cmd &`) with SIGINT and SIGQUIT ignored, and an ignored
+# signal stays ignored across exec: `ros2 launch` and `ros2 run` started by the tests would then
+# not stop on the Ctrl-C the tests send them. The tests' processes get the default disposition.
+for _signal in (signal.SIGINT, signal.SIGQUIT):
+    if signal.getsignal(_signal) is signal.SIG_IGN:
+        signal.signal(_signal, signal.default_int_handler if _signal is signal.SIGINT
+                      else signal.SIG_DFL)
+
 # The ``graph`` marker (setup.cfg) goes by what a test uses: a fixture that starts processes or
 # joins DDS, or the mark on the test itself (a test that starts its own GraphRunner or process).
 # ``-m "not graph"`` is then every pure test, wherever it lives.
@@ -25,18 +34,12 @@ GRAPH_FIXTURES = frozenset({
     'graph_runner', 'ros_node', 'probe',               # node processes in a leased domain
     'workspace', 'installed_env', 'ros2_tools',        # colcon, the install tree, ros2 tools
 })
-# tests outside this suite's own files that start processes without such a fixture
-_GRAPH_FILES = ('test_demo.py',)
-_GRAPH_TESTS = ('test_graph_runner.py::test_nodes_are_invisible_across_runners',)
 
 
 def is_graph_test(item: pytest.Item) -> bool:
     """Whether ``item`` starts processes (node executables over DDS, colcon, the demo)."""
-    path = Path(str(item.fspath))
     return (item.get_closest_marker('graph') is not None
-            or not GRAPH_FIXTURES.isdisjoint(getattr(item, 'fixturenames', ()))
-            or path.name in _GRAPH_FILES
-            or f'{path.name}::{getattr(item, "originalname", item.name)}' in _GRAPH_TESTS)
+            or not GRAPH_FIXTURES.isdisjoint(getattr(item, 'fixturenames', ())))
 
 
 # the tests on the colcon workspace and the installed package (its session fixtures)

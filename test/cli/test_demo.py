@@ -9,6 +9,8 @@ from railvib_ros.cli import demo
 from railvib_ros.analysis.study import load_study
 from railvib_ros.nodes.parameters import node_defaults
 
+pytestmark = pytest.mark.graph  # the demo starts the graph's node processes
+
 
 def test_demo_records_and_summarises_a_stiffness_change(tmp_path, capsys):
     # 4 s: the change lands after the first 1 Hz status past half-way, well before the end

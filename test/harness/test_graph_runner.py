@@ -69,6 +69,7 @@ def test_resolve_command_prefers_installed_scripts(tmp_path: Path,
     assert Path(resolve_command(venv_python)[0]).parent == Path(sys.prefix) / 'bin'
 
 
+@pytest.mark.graph
 def test_nodes_are_invisible_across_runners(tmp_path: Path) -> None:
     """A node started by one runner is discovered in its domain and not in another's."""
     from railvib_ros.harness.graph_runner import wait_for_node
@@ -87,6 +88,7 @@ def test_nodes_are_invisible_across_runners(tmp_path: Path) -> None:
         assert owner.stop() == {graph.RECORDER_NODE: 0}  # idempotent
 
 
+@pytest.mark.graph
 def test_restart_keeps_the_namespace_and_the_first_start_parameters(tmp_path: Path) -> None:
     """A namespaced node restarts in its namespace, with its parameters and the new ones."""
     from railvib_ros.harness.graph_runner import wait_for_node, wait_until
