@@ -68,7 +68,8 @@ vehicle_simulator:
     wheel_flats: []               # e.g. ["axle1_left length_m=0.05"]: a fresh 50 mm flat
                                   # on that wheel (depth: the chord's sagitta, ~L²/8R);
                                   # shape=rounded [depth_m=] a worn one; start_m= optional
-    max_queue_s: 10.0             # input waiting longer than this is dropped (s)
+    max_queue_s: 10.0             # real time: a chunk beyond this much waiting input (s)
+                                  # is refused whole (a gap, never a cut): >= 1 s
     max_catch_up_s: 1.0           # realtime: skip (and count) steps beyond this lateness (s)
     max_catch_up_rate: 2.0        # realtime: after a stall catch up at most this x real time,
                                   # so that depth-10 subscribers keep every step

@@ -53,8 +53,9 @@ SIMULATOR_SPECS = (
     ParameterSpec('wheel_flats', list, 'wheel flats, each "<wheel> length_m=… [start_m=…]" (a '
                   'fresh flat, a chord) or "… shape=rounded [depth_m=…]" (a worn one; '
                   'railvib_ros.track.defects)'),
-    ParameterSpec('max_queue_s', float, 'input kept waiting at most this long (s); older '
-                  'samples are dropped and counted', low=0.01, high=600.0),
+    ParameterSpec('max_queue_s', float, 'input kept waiting at most this long (s); a chunk '
+                  'beyond it is refused and counted (the generator leads by lead_s, 0.5 s: '
+                  'a shorter queue would overflow in normal use)', low=1.0, high=600.0),
     ParameterSpec('max_catch_up_s', float, 'realtime: a loop later than this (s) skips the '
                   'missed steps instead of catching up, and counts them', low=0.001, high=10.0),
     ParameterSpec('max_catch_up_rate', float, 'realtime: steps after a stall run at most this '

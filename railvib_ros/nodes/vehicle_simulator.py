@@ -58,7 +58,8 @@ class VehicleSimulatorNode(Node):
         params = params.with_elastic_layer(stiffness_n_per_m=live[STIFFNESS],
                                            damping_n_s_per_m=live[DAMPING])
         self._throttle = Throttle(logger=self.get_logger())
-        self._counts = {'parameter_requests': 0, 'parameter_changes': 0, 'other_simulators': 0}
+        self._counts = {'parameter_requests': 0, 'parameter_changes': 0, 'other_simulators': 0,
+                        'other_generators': 0}
         self._outputs = StepPublishers(self, values)
         self._status_publisher = self.create_publisher(
             String, graph.relative(graph.STATUS_TOPIC), 10)
@@ -174,7 +175,8 @@ class VehicleSimulatorNode(Node):
         counts = self._counts
         return {**self.runtime.status(), 'typed_messages': self._outputs.typed_messages,
                 'refused_parameters': counts['parameter_requests'] - counts['parameter_changes'],
-                'other_simulators': counts['other_simulators']}
+                'other_simulators': counts['other_simulators'],
+                'other_generators': counts['other_generators']}
 
     def _publish_status(self) -> None:
         # another publisher of step records in this domain: a second simulator (counted
@@ -184,6 +186,14 @@ class VehicleSimulatorNode(Node):
         if others:
             self.warn(f'{others} other publisher(s) of {topic} in this domain: their records mix '
                       'with ours (run_id tells them apart)', key='others')
+        # a second generator on our stream: each new stream id begins a new segment and the
+        # chunks of the one before are dropped as stale (the newest stream is followed)
+        stream = self.resolve_topic_name(graph.relative(graph.IRREGULARITY_TOPIC))
+        generators = self._counts['other_generators'] = max(
+            self.count_publishers(stream) - 1, 0)
+        if generators:
+            self.warn(f'{generators} other publisher(s) of {stream}: each new stream begins a '
+                      'new segment and the one before is dropped', key='generators')
         status = self.status()
         self._status_publisher.publish(String(data=json.dumps(status)))
         self._diagnostics.publish(simulator_health(status, self._last_status))

@@ -34,6 +34,7 @@ _SIMULATOR_COUNTERS = (
     ('change_transients', WARN, 'live change with a transient'),
 )
 _CHUNK_LEVELS = {'malformed': ERROR, 'non_finite': ERROR, 'rate_mismatch': ERROR,
+                 'implausible_rail': ERROR, 'overflow': ERROR,
                  'gap': WARN, 'restart': WARN, 'resync': WARN, 'implausible': WARN,
                  'stale': WARN}
 
@@ -66,6 +67,10 @@ def simulator_health(status: Mapping, previous: Mapping | None) -> Health:
     if status.get('other_simulators', 0):
         level = ERROR
         reasons.append(f'{status["other_simulators"]} other simulator(s) on the step topic')
+    if status.get('other_generators', 0):
+        level = ERROR
+        reasons.append(f'{status["other_generators"]} other generator(s) on the stream (the '
+                       'newest stream is followed)')
     if status.get('waiting_for_input'):
         reasons.append('waiting for track input')
     elif not status.get('steps'):

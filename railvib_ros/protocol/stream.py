@@ -41,6 +41,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from railvib_ros.track.plausibility import RailBounds
+
 __all__ = ['CheckedChunk', 'chunk_layout', 'encode_chunk', 'SAMPLE_FIELD_COUNT',
            'SAMPLE_FIELDS_LABEL', 'SAMPLES_LABEL', 'StreamCounters', 'StreamMonitor', 'Verdict']
 
@@ -102,6 +104,8 @@ class Verdict(str, enum.Enum):
     RATE_MISMATCH = 'rate_mismatch'  # another sample rate than the simulator's: refused
     MALFORMED = 'malformed'          # wrong layout, size or order inside the chunk: dropped
     NON_FINITE = 'non_finite'        # NaN or infinity: dropped
+    IMPLAUSIBLE_RAIL = 'implausible_rail'  # heights beyond the rail's bounds: dropped
+    OVERFLOW = 'overflow'            # the consumer's input queue is full: refused by it
 
 
 @dataclass
@@ -146,10 +150,14 @@ class StreamMonitor:
         rate_hz: the sample rate the consumer integrates at; a stream that states another is
             refused (``None``: not checked).
         max_bridge_samples: the longest gap (missing samples) that is bridged.
+        rail_bounds: a chunk whose rail goes beyond these (also at its edge with the samples
+            before it) is dropped (``None``: not checked).
     """
 
-    def __init__(self, *, rate_hz: float | None = None, max_bridge_samples: int = 50) -> None:
+    def __init__(self, *, rate_hz: float | None = None, max_bridge_samples: int = 50,
+                 rail_bounds: RailBounds | None = None) -> None:
         self.counters = StreamCounters()
+        self._rail_bounds = rail_bounds
         self._rate_hz = rate_hz
         self._max_bridge = max_bridge_samples
         self._stream_id = ''
@@ -206,6 +214,12 @@ class StreamMonitor:
             return CheckedChunk(Verdict.MALFORMED, None,
                                 reason='indices not consecutive or positions not increasing')
         chunk = _Chunk(header.get('stream', ''), int(indices[0]), rows[:, 1:].copy())
+        if self._rail_bounds is not None:
+            follows = chunk.stream_id == self._stream_id and chunk.first == self._next_index
+            problem = self._rail_bounds.problem(
+                chunk.rows[:, 0], chunk.rows[:, 1:], self._tail if follows else None)
+            if problem:
+                return CheckedChunk(Verdict.IMPLAUSIBLE_RAIL, None, reason=problem)
         checked = self._order(chunk)
         if checked.samples is not None and header.get('end') == '1':
             checked = replace(checked, ends_stream=True)

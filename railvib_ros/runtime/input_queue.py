@@ -4,7 +4,9 @@
 chunk goes through :class:`~railvib_ros.protocol.stream.StreamMonitor`; accepted samples are
 queued as :class:`QueuedSample` rows. A new segment begins with an output step: the old
 segment's last samples that do not fill a step are dropped (counted). In real time the queue
-holds at most ``max_queue_samples``; the oldest samples beyond that are dropped (counted).
+holds at most ``max_queue_samples``: a chunk that does not fit is refused whole (verdict
+``overflow``, counted) before the stream's checks see it, so the model's input is never cut
+inside: the next chunk that fits follows a gap, bridged or a new segment like any lost chunk.
 The stepping thread takes whole steps' samples: a new segment only first in a take, the end of
 the stream only last.
 """
@@ -16,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from railvib_ros.protocol.stream import CheckedChunk, StreamMonitor
+from railvib_ros.protocol.stream import CheckedChunk, StreamMonitor, Verdict
 
 __all__ = ['InputQueue', 'QueuedSample']
 
@@ -45,17 +47,24 @@ class InputQueue:
                  max_queue_samples: int | None) -> None:
         self.monitor = monitor
         self._per_step = samples_per_step
-        self._queue: collections.deque[QueuedSample] = collections.deque(
-            maxlen=max_queue_samples)
+        self._queue: collections.deque[QueuedSample] = collections.deque()
+        self._capacity = max_queue_samples
         self._condition = threading.Condition()
-        self.dropped_samples = 0
+        self.dropped_samples = 0    # at a segment's end (a partial step) and in refused chunks
         self._closed = False
 
     def __len__(self) -> int:
         return len(self._queue)
 
     def put_chunk(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
-        """Check one message and queue its samples; return the monitor's verdict."""
+        """Check one message and queue its samples; return the verdict."""
+        count = sizes[0] if sizes else 0
+        if self._capacity is not None and len(self._queue) + count > self._capacity:
+            self.monitor.counters.chunks[Verdict.OVERFLOW.value] += 1
+            self.dropped_samples += count
+            return CheckedChunk(Verdict.OVERFLOW, None, reason=(
+                f'{count} samples do not fit the input queue ({len(self._queue)} of '
+                f'{self._capacity} waiting): refused, the next chunk follows a gap'))
         checked = self.monitor.check(labels, sizes, data)
         if checked.samples is None:
             return checked
@@ -70,9 +79,6 @@ class InputQueue:
                 for _ in range(len(self._queue) % self._per_step):
                     self._queue.pop()
                     self.dropped_samples += 1
-            if self._queue.maxlen is not None:
-                overflow = len(self._queue) + len(samples) - self._queue.maxlen
-                self.dropped_samples += max(overflow, 0)
             self._queue.extend(samples)
             self._condition.notify()
         return checked

@@ -48,6 +48,7 @@ from railvib_ros.protocol.stream import CheckedChunk, StreamMonitor
 from railvib_ros.runtime.input_queue import InputQueue, QueuedSample
 from railvib_ros.runtime.pacing import RealTimeSchedule
 from railvib_ros.runtime.transient import TransientWatch
+from railvib_ros.track.plausibility import load_rail_bounds
 from railvib_ros.model.wheel_flats import wheel_flat_from_text
 
 __all__ = ['build_runtime', 'load_model', 'PacingSettings', 'SimulatorCounters', 'SimulatorPorts',
@@ -399,7 +400,7 @@ def build_runtime(values: Mapping[str, Any], params: VehicleParameters,
     rate_hz = per_step / settings.output_step_s
     inputs = InputQueue(
         StreamMonitor(rate_hz=rate_hz, max_bridge_samples=int(round(
-            values['max_bridge_s'] * rate_hz))),
+            values['max_bridge_s'] * rate_hz)), rail_bounds=load_rail_bounds()),
         samples_per_step=per_step,
         max_queue_samples=None if lockstep else int(values['max_queue_s'] * rate_hz))
     pacing = PacingSettings(

@@ -50,6 +50,16 @@ def test_another_simulator_is_an_error_while_it_is_there():
         ERROR)
 
 
+def test_another_generator_is_an_error_while_it_is_there():
+    health = simulator_health(_grown(other_generators=1), _grown(other_generators=1))
+    assert health.level == ERROR and '1 other generator(s) on the stream' in health.message
+
+
+def test_a_rail_beyond_its_bounds_and_a_full_queue_are_errors():
+    assert simulator_health(_grown(chunks={'implausible_rail': 1}), QUIET).level == ERROR
+    assert simulator_health(_grown(chunks={'overflow': 1}), QUIET).level == ERROR
+
+
 def test_a_generator_waiting_long_for_its_consumers_warns():
     waiting = {'missing': ['/bag_recorder: no ready report (not started?)'], 'samples': 0,
                'ended': False}

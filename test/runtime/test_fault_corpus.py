@@ -128,6 +128,24 @@ def _non_finite(chunk: Chunk, value: float) -> Chunk:
     return _edited(chunk, data=data)
 
 
+def _heights_plus(chunk: Chunk, height_m: float, *, sample: int | None = None) -> Chunk:
+    """The chunk with ``height_m`` added to both rails (of one ``sample``, or all)."""
+    data = chunk.data.reshape(-1, 4).copy()
+    data[slice(None) if sample is None else sample, 2:] += height_m
+    return _edited(chunk, data=data.ravel())
+
+
+def _huge_chunk(samples: int) -> Chunk:
+    """A valid chunk of ``samples`` samples continuing the stream at the fault (20 MB at
+    625 000): more than the real-time queue holds."""
+    first = FAULT_AT * CHUNK
+    index = first + np.arange(samples, dtype=float)
+    layout = chunk_layout(samples, stream_id='a', rate_hz=RATE_HZ)
+    zeros = np.zeros(samples)
+    return Chunk([d[0] for d in layout], [d[1] for d in layout],
+                 encode_chunk(first, CLEAN[FAULT_AT].data[1] + index * 0.02222, zeros, zeros))
+
+
 CLEAN = _stream()
 CASES = {
     # name: (chunks, expected non-zero verdict counts besides 'accepted', segments, bridged)
@@ -164,6 +182,19 @@ CASES = {
         FAULT_AT].data[:-3])), {'malformed': 1, 'gap': 1}, 1, CHUNK),
     'empty message': (_with(CLEAN, FAULT_AT, Chunk([], [], np.zeros(0))),
                       {'malformed': 1, 'gap': 1}, 1, CHUNK),
+    # well-formed, finite, and no rail (config/rail_bounds.yaml): refused, bridged
+    'one sample 1 m high': (_with(CLEAN, FAULT_AT, _heights_plus(CLEAN[FAULT_AT], 1.0, sample=4)),
+                            {'implausible_rail': 1, 'gap': 1}, 1, CHUNK),
+    'a chunk 1 m high': (_with(CLEAN, FAULT_AT, _heights_plus(CLEAN[FAULT_AT], 1.0)),
+                         {'implausible_rail': 1, 'gap': 1}, 1, CHUNK),
+    'a chunk 1e6 m high': (_with(CLEAN, FAULT_AT, _heights_plus(CLEAN[FAULT_AT], 1.0e6)),
+                           {'implausible_rail': 1, 'gap': 1}, 1, CHUNK),
+    'a chunk 0.3 m above the rail before it': (
+        _with(CLEAN, FAULT_AT, _heights_plus(CLEAN[FAULT_AT], 0.3)),
+        {'implausible_rail': 1, 'gap': 1}, 1, CHUNK),
+    # a valid 20 MB chunk: beyond the real-time queue, refused whole; the stream goes on
+    'a 625 000-sample chunk': (CLEAN[:FAULT_AT] + [_huge_chunk(625_000)] + CLEAN[FAULT_AT:],
+                               {'overflow': 1}, 1, 0),
 }
 
 
@@ -178,3 +209,25 @@ def test_fault_is_refused_or_handled_and_outputs_stay_physical(name, clean, runt
     assert run.bridged_samples == bridged
     assert run.bridged.sum() >= bridged  # the bridged samples' steps are flagged
     _bounded(run, clean)
+
+
+def test_a_burst_beyond_the_queue_is_refused_chunk_by_chunk_and_never_cuts_the_rail(
+        clean, runtime_factory, feed):
+    # 10 000 chunks at once (100 s of track) before the stepping thread takes any: the queue
+    # (max_queue_s, 10 s) takes what fits, refuses the rest whole; the stream that goes on
+    # after them is a new segment, the model never steps across a cut
+    runtime, ports, _ = runtime_factory()
+    burst = _stream(count=10_000)
+    feed(runtime, [(c.labels, c.sizes, c.data) for c in burst[:FAULT_AT]])
+    for chunk in burst[FAULT_AT:]:
+        runtime.put_chunk(chunk.labels, chunk.sizes, chunk.data)
+    later = _stream(count=10_000 + 300)[10_000:]
+    feed(runtime, [(c.labels, c.sizes, c.data) for c in later])
+    status = runtime.status()
+    queued = 10_000 // CHUNK  # max_queue_s of config/nodes.yaml at 1 kHz, in chunks
+    assert status['chunks']['overflow'] >= 10_000 - FAULT_AT - queued - 1
+    assert status['chunks']['resync'] == 1 and status['segments'] == 2
+    steps = ports.steps
+    accel = np.array([s.result.hub_acceleration_m_per_s2 for s in steps])
+    np.testing.assert_array_equal([s.step_index for s in steps], np.arange(1, len(steps) + 1))
+    assert np.abs(accel).max() <= BOUND * np.abs(clean.accel).max()

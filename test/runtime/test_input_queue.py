@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from railvib_ros.protocol.stream import chunk_layout, encode_chunk, StreamMonitor
+from railvib_ros.protocol.stream import chunk_layout, encode_chunk, StreamMonitor, Verdict
 from railvib_ros.runtime.input_queue import InputQueue
 
 
@@ -41,12 +41,17 @@ def test_a_new_segment_begins_with_a_step_and_is_taken_first():
     assert second[0][0].begins_segment and len(second) == 2
 
 
-def test_a_full_real_time_queue_drops_its_oldest_samples_and_counts_them():
+def test_a_chunk_that_does_not_fit_a_full_queue_is_refused_whole_and_the_rail_not_cut():
     queue = _queue(max_samples=15)
     queue.put_chunk(*_chunk(0, 10))
-    queue.put_chunk(*_chunk(10, 10))
-    assert queue.dropped_samples == 5 and len(queue) == 15
-    assert queue.take(wait=False)[0][0].position_m == 5 * 0.02
+    assert queue.put_chunk(*_chunk(10, 10)).verdict is Verdict.OVERFLOW
+    assert queue.dropped_samples == 10 and len(queue) == 10   # the queued rail stays whole
+    assert queue.monitor.counters.chunks['overflow'] == 1
+    positions = [step[0].position_m for step in queue.take(wait=False, max_steps=100)]
+    assert positions == list(np.arange(10) * 0.02)
+    # the next chunk that fits follows a gap: bridged, flagged
+    checked = queue.put_chunk(*_chunk(20, 10))
+    assert checked.verdict is Verdict.GAP and checked.samples[:10, 3].all()
 
 
 def test_take_waits_at_most_its_timeout_and_close_wakes_it():
