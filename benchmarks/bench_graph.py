@@ -341,7 +341,7 @@ def format_row(result: dict[str, Any], case: Case) -> list[str]:
         f'{result["rate_steps_per_s"]:.1f}',
         f'{result["rate_steps_per_s"] / SAMPLE_RATE_HZ:.2f}',
         str(status.get('overruns', '?')),
-        str(status.get('skipped_steps', '?')),
+        str(status.get('skipped_deadlines', '?')),
         starved,
         str(status.get('dropped_samples', '?')),
         f'{status.get("lateness_p50_s", float("nan")) * 1e6:.0f}',

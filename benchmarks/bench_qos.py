@@ -125,7 +125,7 @@ def run_case(rate: float, subscribers: list[str], args: argparse.Namespace,
         status = json.loads(FINAL_STATUS.findall(simulator.stderr())[-1])
     published = status['steps']
     result = {'rate': rate, 'stalls': stalls, 'published': published,
-              'overruns': status['overruns'], 'skipped': status['skipped_steps'],
+              'overruns': status['overruns'], 'skipped': status['skipped_deadlines'],
               'lateness_max_s': status['lateness_max_s']}
     for name, (_, out) in readers.items():
         indices = np.array(json.loads(out.read_text()), dtype=np.int64)

@@ -123,9 +123,10 @@ def _run(arguments: argparse.Namespace) -> int:
     for car, status in statuses.items():
         name = f'simulator {car}' if car else 'simulator'
         print(f'{name}: {status["steps"]} steps, {status["overruns"]} overrun '
-              f'episodes, {status["skipped_steps"]} skipped, {status["starvations"]} input '
-              f'waits, lateness p50 {status["lateness_p50_s"] * 1e3:.2f} ms p99 '
-              f'{status["lateness_p99_s"] * 1e3:.1f} ms; stream chunks {status["chunks"]}')
+              f'episodes, {status["skipped_deadlines"]} deadlines given up, '
+              f'{status["starvations"]} input waits, lateness p50 '
+              f'{status["lateness_p50_s"] * 1e3:.2f} ms p99 {status["lateness_p99_s"] * 1e3:.1f} '
+              f'ms; stream chunks {status["chunks"]}')
     if any(codes.values()):
         raise GraphError(f'a node did not exit cleanly: {codes}')
     print(f'bag: {bag}')

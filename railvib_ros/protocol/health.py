@@ -27,7 +27,8 @@ OK, WARN, ERROR = 0, 1, 2
 _SIMULATOR_COUNTERS = (
     # (status key, level when it grows, what it means)
     ('dropped_samples', ERROR, 'input samples dropped'),
-    ('skipped_steps', ERROR, 'steps skipped (the loop was too late to catch up)'),
+    # model time fell behind the wall clock: stamps jump, no step is lost
+    ('skipped_deadlines', WARN, 'deadlines given up (too late to catch up; no step lost)'),
     ('overruns', OK, 'times 1 ms late, caught up'),
     ('starvations', WARN, 'waited for track input'),
     ('refused_parameters', WARN, 'parameter changes refused'),

@@ -21,7 +21,7 @@ class ScheduleCounters:
     """What the schedule counts (the simulator's status reports them)."""
 
     overruns: int = 0              # episodes of falling more than one step behind
-    skipped_steps: int = 0         # deadlines given up beyond max_catch_up_s
+    skipped_deadlines: int = 0     # deadlines given up beyond max_catch_up_s (no step lost)
     max_lateness_s: float = 0.0
     lateness_s: collections.deque = field(
         default_factory=lambda: collections.deque(maxlen=20000))
@@ -65,7 +65,7 @@ class RealTimeSchedule:
         if lateness <= self._max_catch_up_s:
             return False
         skipped = int(lateness / self._step_s)
-        counters.skipped_steps += skipped
+        counters.skipped_deadlines += skipped
         self._deadline += skipped * self._step_s
         return True
 

@@ -343,7 +343,7 @@ class SimulatorRuntime:
             'starvations': counters.starvations, 'starved_s': counters.starved_s,
             'waiting_for_input': counters.waiting_since_s is not None,
             'overruns': schedule.overruns,
-            'skipped_steps': schedule.skipped_steps,
+            'skipped_deadlines': schedule.skipped_deadlines,
             'dropped_samples': self.inputs.dropped_samples,
             'stiffness_changes': counters.stiffness_changes,
             'change_transients': counters.change_transients,

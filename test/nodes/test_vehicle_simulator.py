@@ -490,7 +490,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     status = probe.statuses[-1]
     catch_up_s = node_defaults(SIM)['max_catch_up_s']
     if status['lateness_max_s'] < catch_up_s:
-        assert status['skipped_steps'] == 0, status
+        assert status['skipped_deadlines'] == 0, status
     records = read_step_records(bag)
     np.testing.assert_array_equal(records.step_index, np.arange(1, steps + 1))
     assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
@@ -508,7 +508,7 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
     assert np.all(jumps_ns > 0), (jumps_ns, status)  # in order, never back
     short = jumps[jumps_ns <= catch_up_s * 1e9] + 2  # the step stamped after the jump
     assert set(short.tolist()) <= set(starved.tolist()), (short, starved, status)
-    assert jumps_ns.size == 0 or status['skipped_steps'] or status['starvations'], status
+    assert jumps_ns.size == 0 or status['skipped_deadlines'] or status['starvations'], status
     assert stamps[graph.TYPED_TOPICS[0]][-1] < time.time_ns()
 
 

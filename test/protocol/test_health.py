@@ -4,7 +4,7 @@ from __future__ import annotations
 from railvib_ros.protocol.health import (
     ERROR, generator_health, OK, recorder_health, simulator_health, WARN, WAIT_WARN_S)
 
-QUIET = {'steps': 1000, 'overruns': 0, 'skipped_steps': 0, 'dropped_samples': 0,
+QUIET = {'steps': 1000, 'overruns': 0, 'skipped_deadlines': 0, 'dropped_samples': 0,
          'starvations': 0, 'refused_parameters': 0, 'change_transients': 0,
          'other_simulators': 0, 'waiting_for_input': False,
          'chunks': {'accepted': 100, 'gap': 0, 'malformed': 0}}
@@ -26,7 +26,7 @@ def test_counters_that_grew_since_the_last_report_set_the_level():
     assert simulator_health(_grown(starvations=2), QUIET).level == WARN
     late = simulator_health(_grown(overruns=2), QUIET)  # caught up: no output changed
     assert late.level == OK and late.message == 'stepping; 2 times 1 ms late, caught up'
-    assert simulator_health(_grown(skipped_steps=5), QUIET).level == ERROR
+    assert simulator_health(_grown(skipped_deadlines=5), QUIET).level == WARN  # no step lost
     assert simulator_health(_grown(refused_parameters=1), QUIET).message == (
         'stepping; 1 parameter changes refused')
     assert simulator_health(_grown(chunks={'gap': 1}), QUIET).level == WARN

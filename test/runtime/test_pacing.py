@@ -48,7 +48,7 @@ def test_on_time_steps_are_one_step_apart_on_absolute_deadlines():
     taken = _run(clock, schedule, 1000, step_cost_s=0.2 * STEP_S)
     np.testing.assert_allclose(np.diff(taken), STEP_S, atol=1e-12)
     assert taken[-1] == pytest.approx(1.0)  # no drift: deadlines are absolute
-    assert schedule.counters.overruns == 0 and schedule.counters.skipped_steps == 0
+    assert schedule.counters.overruns == 0 and schedule.counters.skipped_deadlines == 0
 
 
 @pytest.mark.parametrize('rate', [2.0, 4.0])
@@ -63,7 +63,7 @@ def test_after_a_stall_the_loop_catches_up_no_faster_than_the_rate(rate):
     caught_up = np.flatnonzero(behind[501:] < 1e-9)[0]
     assert caught_up == pytest.approx(300 / (1 - 1 / rate), abs=2)
     assert schedule.counters.overruns == 1  # one episode
-    assert schedule.counters.skipped_steps == 0
+    assert schedule.counters.skipped_deadlines == 0
     assert schedule.counters.max_lateness_s == pytest.approx(0.3, abs=STEP_S)
 
 
@@ -78,7 +78,7 @@ def test_beyond_max_catch_up_the_missed_deadlines_are_skipped():
         schedule.stepped()
     assert skipped.count(True) == 1 and skipped.index(True) == 101
     # 0.5 s of deadlines given up (less the half step the rate limit waited first)
-    assert schedule.counters.skipped_steps == pytest.approx(500, abs=1)
+    assert schedule.counters.skipped_deadlines == pytest.approx(500, abs=1)
 
 
 def test_a_restart_begins_the_schedule_from_now():

@@ -25,7 +25,7 @@ def test_real_time_steps_once_per_output_step_of_the_clock(runtime_factory, chun
     # the schedule's deadlines: one sample's step each STEP_S of the (fake) wall clock
     assert clock() - start_s == pytest.approx(200 * STEP_S, rel=1e-9)
     status = runtime.status()
-    assert status['steps'] == len(steps) and status['skipped_steps'] == 0
+    assert status['steps'] == len(steps) and status['skipped_deadlines'] == 0
     assert status['chunks']['accepted'] == 20 and status['segments'] == 1
 
 
@@ -75,7 +75,7 @@ def test_skipped_deadlines_are_counted_and_the_stamps_jump_to_the_clock(
     before = len(ports.steps)
     feed(runtime, messages[2:])
     # the deadlines beyond max_catch_up_s are given up, not caught up
-    assert runtime.status()['skipped_steps'] >= int((3.0 - catch_up_s) / STEP_S) - 1
+    assert runtime.status()['skipped_deadlines'] >= int((3.0 - catch_up_s) / STEP_S) - 1
     jump_ns = ports.stamps_ns[before] - ports.stamps_ns[before - 1]
     assert jump_ns > 2.0e9                               # re-anchored on the clock
     assert np.all(np.diff(ports.stamps_ns) > 0)          # never back
