@@ -37,10 +37,10 @@ from railvib_ros.config import read_yaml
 from railvib_ros.errors import ConfigError, RailvibError
 
 __all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ExecutorKind', 'EXIT_CONFIG_ERROR',
-           'EXIT_OK', 'EXIT_WORKER_FAILED', 'LATCHED_QOS', 'log_at_exit', 'make_executor',
-           'ProgressListener', 'quiet_at_shutdown', 'run_node', 'run_until_shutdown',
-           'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS', 'Throttle',
-           'throttled_warning']
+           'EXIT_OK', 'EXIT_WORKER_FAILED', 'fail_node', 'LATCHED_QOS', 'log_at_exit',
+           'make_executor', 'ProgressListener', 'quiet_at_shutdown', 'run_node',
+           'run_until_shutdown', 'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher',
+           'STREAM_QOS', 'Throttle', 'throttled_warning']
 
 EXIT_OK = 0
 EXIT_WORKER_FAILED = 1
@@ -348,6 +348,16 @@ def run_until_shutdown(node: Node, body: Callable[[], None]) -> None:
         node.context.try_shutdown()
 
 
+def fail_node(node: Node, message: str) -> None:
+    """End ``node`` for a fault it cannot work on with (exit 1 from :func:`run_node`, after its
+    ``close()``): one fatal line, no traceback."""
+    if node in _FAILED_NODES or not node.context.ok():
+        return
+    _FAILED_NODES.add(node)
+    node.get_logger().fatal(message)
+    node.context.try_shutdown()
+
+
 def quiet_at_shutdown(node: Node, callback: Callable[[], None]) -> Callable[[], None]:
     """``callback`` for a timer that publishes or queries the graph: a SIGINT or SIGTERM may
     shut the context down while the executor runs it, and the error that raises then is the
@@ -366,8 +376,12 @@ def log_at_exit(node: Node, message: str) -> None:
     """Log from ``close()``: to rosout while the context lives, else straight to stderr."""
     if node.context.ok():
         node.get_logger().info(message)
-    else:
-        print(f'[INFO] [{node.get_name()}]: {message}', file=sys.stderr)
+        return
+    try:
+        name = node.get_name()
+    except Exception:  # noqa: BLE001 - rclpy's InvalidHandle: shut down from a callback
+        name = type(node).__name__
+    print(f'[INFO] [{name}]: {message}', file=sys.stderr)
 
 
 class ProgressListener:

@@ -52,11 +52,11 @@ from railvib_ros.protocol import graph
 from railvib_ros.errors import ConfigError
 from railvib_ros.protocol.flow import recorder_report, REPORT_PERIOD_S
 from railvib_ros.nodes.common import (
-    ExecutorKind, LATCHED_QOS, log_at_exit, quiet_at_shutdown, run_node, STREAM_QOS,
+    ExecutorKind, fail_node, LATCHED_QOS, log_at_exit, quiet_at_shutdown, run_node, STREAM_QOS,
     throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, ParameterSpec, refuse_unknown_parameters)
-from railvib_ros.protocol.health import recorder_health
+from railvib_ros.protocol.health import ERROR, Health, recorder_health
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessReporter
 from railvib_ros.nodes.serialized import header_stamp_ns, step_record_message
@@ -141,6 +141,7 @@ class BagRecorder(Node):
         self.bag_path = path
         self.unclocked_messages = 0
         self.malformed_batches = 0
+        self.write_error = ''   # why the bag could not be written (then the node ends)
         try:
             self._writer = CrashSafeWriter(path, storage)
         except (WriterError, OSError) as exc:  # exists already, or cannot be created
@@ -172,7 +173,9 @@ class BagRecorder(Node):
                                      LATCHED_QOS if kind in graph.LATCHED_TOPICS else qos,
                                      raw=True)
         # wall time, so that checkpoints go on with use_sim_time and no /clock
-        self.create_timer(values['checkpoint_period_s'], self._writer.checkpoint,
+        checkpoint = self._guarded(self._writer.checkpoint)
+        # (no parameter: rclpy passes a timer callback that takes one its TimerInfo)
+        self.create_timer(values['checkpoint_period_s'], lambda: checkpoint(),
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         ReadinessReporter(self)
         self._diagnostics = DiagnosticsPublisher(self)
@@ -205,9 +208,27 @@ class BagRecorder(Node):
                               'simulator with publish_clock:=true)')
         return stamp_ns
 
+    def _guarded(self, callback: Callable[..., None]) -> Callable[..., None]:
+        """``callback`` that turns a failed write of the bag (a full disk, a lost drive) into
+        the node's end: one fatal line and an ERROR on /diagnostics, then the bag is closed as
+        far as it goes (run_node, close()) and the process exits 1."""
+        def run(*arguments: Any) -> None:
+            if self.write_error:
+                return
+            try:
+                callback(*arguments)
+            except OSError as exc:
+                self.write_error = f'{self.bag_path}: {exc.strerror or exc}'
+                self._diagnostics.publish(Health(ERROR, f'bag write failed: {self.write_error}',
+                                                 {}))
+                fail_node(self, f'cannot write the bag: {self.write_error}; stopping (repair a '
+                          f'copy elsewhere: railvib bag-repair {self.bag_path} --output DIR)')
+
+        return run
+
     def _writer_callback(self, connection: Any, *, topic: str,
                          kind: str | None) -> Callable[[bytes], None]:
-        write, log_stamp_ns = self._writer.write, self._log_stamp_ns
+        write, log_stamp_ns = self._guarded(self._writer.write), self._log_stamp_ns
         last_steps, last_stamps = self._last_steps, self._last_stamps
         steps, stamped = kind == graph.STEP_TOPIC, kind in graph.TYPED_TOPICS
 
@@ -225,7 +246,7 @@ class BagRecorder(Node):
     def _unbatching_callback(self, connection: Any, *, topic: str) -> Callable[[bytes], None]:
         # a batch of step records is written as the step topic's messages, one per record,
         # each as the simulator publishes it on the step topic (logged at the batch's arrival)
-        write, log_stamp_ns = self._writer.write, self._log_stamp_ns
+        write, log_stamp_ns = self._guarded(self._writer.write), self._log_stamp_ns
         last_steps = self._last_steps
         record_message, record = step_record_message()
 
@@ -259,7 +280,12 @@ class BagRecorder(Node):
 
     def close(self) -> None:
         """Close the bag (index, ``metadata.yaml``) and log the per-topic counts."""
-        self._writer.close()
+        try:
+            self._writer.close()
+        except OSError as exc:  # the disk is still full: what is on it stays repairable
+            log_at_exit(self, f'could not close {self.bag_path}: {exc.strerror or exc} '
+                        f'(railvib bag-repair {self.bag_path} --output DIR)')
+            return
         counts = self._writer.counts
         total = sum(counts.values())
         detail = ', '.join(f'{topic}={count}' for topic, count in counts.items())

@@ -65,6 +65,7 @@ class VehicleSimulatorNode(Node):
             String, graph.relative(graph.STATUS_TOPIC), 10)
         self._diagnostics = DiagnosticsPublisher(self)
         self._last_status: dict | None = None
+        self._record_readers = 0   # subscribers of the step records at the last status
         lockstep = values['pacing'] == 'lockstep'
         self._progress = ProgressListener(self) if lockstep else None
         self.runtime = build_runtime(
@@ -194,6 +195,13 @@ class VehicleSimulatorNode(Node):
         if generators:
             self.warn(f'{generators} other publisher(s) of {stream}: each new stream begins a '
                       'new segment and the one before is dropped', key='generators')
+        # a recorder that went away (killed, its disk full): the records go nowhere now
+        readers = sum(publisher.get_subscription_count()
+                      for publisher in self._outputs.record_publishers)
+        if self._record_readers and not readers:
+            self.warn(f'the step records lost their last subscriber ({topic} and its batches): '
+                      'a recorder ended?', key='readers', period_s=10.0)
+        self._record_readers = readers
         status = self.status()
         self._status_publisher.publish(String(data=json.dumps(status)))
         self._diagnostics.publish(simulator_health(status, self._last_status))

@@ -61,12 +61,25 @@ class _Topic:
     qos: list[Qos]
 
 
-def repair_bag(path: Path) -> RepairReport:
+def repair_bag(path: Path, *, output: Path | None = None) -> RepairReport:
     """Make the bag directory ``path`` readable after its writer was killed; see the module.
+    With ``output`` (a directory that does not exist yet) the bag is copied there and the copy
+    repaired, ``path`` left as it is (a bag on a full disk).
 
     Raises:
-        InputFileError: ``path`` holds no ``.mcap`` or ``.db3`` file, or the file is not a bag.
+        InputFileError: ``path`` holds no ``.mcap`` or ``.db3`` file, or the file is not a bag;
+            ``output`` exists or cannot be written.
     """
+    if output is not None:
+        if output.exists():
+            raise InputFileError(f'{output}: exists already (the repaired copy goes to a new '
+                                 'directory)')
+        try:
+            shutil.copytree(path, output)
+        except OSError as exc:
+            shutil.rmtree(output, ignore_errors=True)
+            raise InputFileError(f'{output}: cannot copy the bag there: {exc.strerror}') from None
+        path = output
     files = sorted(path.glob('*.mcap')) + sorted(path.glob('*.db3')) if path.is_dir() else []
     if len(files) != 1:
         raise InputFileError(f'{path}: expected a bag directory with one .mcap or .db3 file, '

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import resource
 import signal
 from pathlib import Path
 
@@ -90,6 +91,39 @@ def test_recorder_killed_bag_repaired_holds_what_was_simulated(tmp_path, graph_r
     assert analyze.main([str(bag), '--repair', '--output-dir', str(tmp_path / 'out'),
                          '--no-figures']) == 0
     assert 'complete, left as it is' in capsys.readouterr().out
+
+
+def test_a_full_disk_ends_the_recorder_in_one_line_and_its_bag_repairs_elsewhere(
+        tmp_path, graph_runner, capsys):
+    # the recorder may write files of at most 1 MB (RLIMIT_FSIZE, inherited; SIGXFSZ ignored
+    # so that a write fails as on a full disk instead of killing the process): its bag stops
+    # growing a few seconds in
+    bag = tmp_path / 'bag'
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)
+    handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, limit[1]))
+    try:
+        recorder = graph_runner.start(RECORDER, parameters={'bag_path': str(bag)})
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, limit)
+        signal.signal(signal.SIGXFSZ, handler)
+    simulator = graph_runner.start(SIM)  # the recorder its only subscriber
+    graph_runner.start(TRACK, parameters={'wait_for_nodes': [SIM, RECORDER]})
+    wait_until(lambda: recorder.process.poll() is not None, timeout_s=90.0)
+    recorder.returncode = recorder.process.returncode
+    assert recorder.returncode == 1, recorder.stderr()[-2000:]  # cannot work: exit 1
+    lines = [line for line in recorder.stderr().splitlines() if 'FATAL' in line]
+    assert len(lines) == 1 and 'cannot write the bag' in lines[0], recorder.stderr()[-2000:]
+    assert 'Traceback' not in recorder.stderr(), recorder.stderr()[-3000:]
+    # the simulator notices that its records go nowhere any more, and steps on
+    wait_until(lambda: 'lost their last subscriber' in simulator.stderr(), timeout_s=30.0)
+    assert graph_runner.stop() == {RECORDER: 1, SIM: 0, TRACK: 0}
+    repaired = tmp_path / 'repaired'
+    assert bag_repair.main([str(bag), '--output', str(repaired)]) == 0, capsys.readouterr()
+    records = read_step_records(repaired)
+    steps = records.step_index
+    assert steps.size > 1000
+    np.testing.assert_array_equal(steps, np.arange(1, steps.size + 1))  # from 1, no hole
 
 
 def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
