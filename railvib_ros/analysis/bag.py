@@ -18,13 +18,13 @@ from typing import Any
 import numpy as np
 
 from railvib_ros.errors import InputFileError
-from railvib_ros.protocol.graph import STEP_TOPIC, TOPIC_TYPES
+from railvib_ros.protocol.graph import IRREGULARITY_TOPIC, root_name, STEP_TOPIC, TOPIC_TYPES
 from railvib_ros.protocol.step_record import (
     BATCH_LABEL, decode_records, FIELD_COUNT, KNOWN_LABELS, LAYOUT_LABEL, STEP_FIELDS,
     StepRecords)
 
 __all__ = ['MESSAGE_TYPE', 'output_step_s', 'read_step_records', 'read_step_rows', 'Segment',
-           'segments']
+           'segments', 'streamed_track_s']
 
 MESSAGE_TYPE = TOPIC_TYPES[STEP_TOPIC]
 
@@ -158,3 +158,32 @@ def output_step_s(records: StepRecords) -> float:
     if steps.size == 0:
         raise InputFileError('need at least 2 step records with increasing sim_time_s')
     return float(np.median(steps))
+
+
+def streamed_track_s(bag_path: Path | str, *, step_topic: str = STEP_TOPIC) -> float | None:
+    """Seconds of track the generator streamed beside ``step_topic`` (its namespace's
+    irregularity topic) as the bag holds them: distinct samples over the stream's rate; None
+    when the bag does not hold that topic."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+
+    namespace = step_topic[:len(step_topic) - len(root_name(step_topic) or STEP_TOPIC)]
+    topic = namespace + IRREGULARITY_TOPIC
+    seconds = 0.0
+    with AnyReader([Path(bag_path)], default_typestore=get_typestore(Stores.ROS2_KILTED)) \
+            as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        if not connections:
+            return None
+        seen: dict[tuple[str, int], float] = {}   # (stream, first index) -> seconds
+        for connection, _, raw in reader.messages(connections=connections):
+            message: Any = reader.deserialize(raw, connection.msgtype)
+            label = message.layout.dim[0].label if message.layout.dim else ''
+            fields = dict(part.split('=', 1) for part in label.split(';')[1:] if '=' in part)
+            data = np.asarray(message.data, dtype=float)
+            if 'rate_hz' not in fields or not data.size:
+                continue
+            seen[(fields.get('stream', ''), int(data[0]))] = (
+                message.layout.dim[0].size / float(fields['rate_hz']))
+        seconds = sum(seen.values())
+    return seconds

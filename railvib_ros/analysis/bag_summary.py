@@ -16,18 +16,24 @@ from typing import Any
 import numpy as np
 
 from railvib_ros.analysis.bag import (
-    output_step_s, read_step_records, Segment, segments, STEP_TOPIC)
+    output_step_s, read_step_records, Segment, segments, STEP_TOPIC, streamed_track_s)
 from railvib_ros.analysis.comfort import COMFORT_COLUMNS, comfort_columns, comfort_metrics
 from railvib_ros.analysis.metrics import (
     acceleration_metrics, DEFAULT_WINDOW_S, force_metrics, WHEEL_METRICS)
 from railvib_ros.analysis.study import load_study
 from railvib_ros.analysis.table import write_table
+from railvib_ros.config import load_yaml
 from railvib_ros.errors import ParameterRangeError
 from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.protocol.graph import parameters_file, TRACK_NODE
 from railvib_ros.protocol.step_record import StepRecords
 
-__all__ = ['CSV_COLUMNS', 'SEGMENT_KEYS', 'segment_rows', 'write_bag_analysis']
+__all__ = ['coverage_lines', 'CSV_COLUMNS', 'SEGMENT_KEYS', 'segment_rows', 'write_bag_analysis']
+
+# a stream stopped while running ends up to its lead ahead of the last step (the generator's
+# lead_s, config/nodes.yaml): that tail is not a gap; what is missing beyond it is
+_TAIL_MARGIN_S = 0.05
 
 SEGMENT_KEYS = ('segment', 'start_s', 'end_s', 'steps', 'ks3_n_per_m', 'cs3_n_s_per_m', 'wheel')
 CSV_COLUMNS = SEGMENT_KEYS + WHEEL_METRICS + COMFORT_COLUMNS
@@ -127,4 +133,27 @@ def write_bag_analysis(bag: Path | str, output_dir: Path, *, topic: str = STEP_T
             records.time_s, records.hub_acceleration_m_per_s2, records.contact_force_n,
             changes, records.stiffness_n_per_m, output_dir / 'analysis_time_history.png',
             wheel_names=WHEEL_NAMES, title=f'{bag}: {topic}'))
-    return _summary_lines(records, found, rows) + [f'wrote {path}' for path in written]
+    return (_summary_lines(records, found, rows)
+            + coverage_lines(records, streamed_track_s(bag, step_topic=topic), step_s)
+            + [f'wrote {path}' for path in written])
+
+
+def coverage_lines(records: StepRecords, streamed_s: float | None, step_s: float) -> list[str]:
+    """What the bag's steps leave out: steps missing inside a simulator run (the recording's
+    gaps), and track streamed but never simulated (a simulator that ended or restarted, or a
+    wait for input), as text lines; none when everything is covered."""
+    lines = []
+    runs = list(dict.fromkeys(records.run_id.tolist()))
+    for number, run in enumerate(runs, start=1):
+        steps = records.step_index[records.run_id == run]
+        missing = int(steps.max() - steps.min() + 1 - np.unique(steps).size)
+        if missing:
+            lines.append(f'coverage: {missing} step(s) of simulator run {number} are not in the '
+                         'bag (the recording has gaps)')
+    simulated_s = records.step_index.size * step_s
+    lead_s = load_yaml(parameters_file())[TRACK_NODE]['ros__parameters']['lead_s']
+    if streamed_s is not None and streamed_s - simulated_s > lead_s + _TAIL_MARGIN_S:
+        lines.append(f'coverage: {streamed_s - simulated_s:.3f} s of the {streamed_s:.3f} s of '
+                     f'track streamed were never simulated ({len(runs)} simulator run(s), '
+                     f'{int(records.starved.sum())} wait(s) for input)')
+    return lines

@@ -127,7 +127,7 @@ def test_a_full_disk_ends_the_recorder_in_one_line_and_its_bag_repairs_elsewhere
 
 
 def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
-        tmp_path, graph_runner, probe, offline):
+        tmp_path, graph_runner, probe, offline, capsys):
     # a new simulator joins the running stream mid-way: a new run (run id), its rail faded in
     # from its first heights; nothing beyond the unfaulted run's peak (the offline core on the
     # same stream)
@@ -165,4 +165,8 @@ def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
     clean = offline(sample_count=int(seconds * RATE_HZ))
     peak = np.abs(records.hub_acceleration_m_per_s2).max()
     assert peak <= 1.1 * np.abs(clean.hub_acceleration_m_per_s2).max()
+    capsys.readouterr()
     assert analyze.main([str(bag), '--output-dir', str(tmp_path / 'out'), '--no-figures']) == 0
+    # the track streamed while no simulator ran is said (the restart's seconds)
+    report = capsys.readouterr().out
+    assert 'were never simulated (2 simulator run(s)' in report, report
