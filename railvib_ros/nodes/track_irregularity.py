@@ -28,7 +28,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from railvib_ros.protocol import graph
 from railvib_ros.protocol.health import generator_health
 from railvib_ros.nodes.common import (
-    ProgressListener, quiet_at_shutdown, run_node, run_until_shutdown, stream_publisher,
+    fail_node, ProgressListener, quiet_at_shutdown, run_node, run_until_shutdown, stream_publisher,
     throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, refuse_unknown_parameters)
@@ -37,6 +37,7 @@ from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.readiness import ReadinessGate
 from railvib_ros.protocol.stream import chunk_layout, SAMPLE_FIELD_COUNT
 from railvib_ros.runtime.generator import GeneratorRuntime, synthesizer_from_parameters
+from railvib_ros.track.plausibility import load_rail_bounds
 from railvib_ros.track.presets import load_track_config
 
 __all__ = ['DIAGNOSTICS_PERIOD_S', 'main', 'TrackIrregularityNode']
@@ -74,7 +75,7 @@ class TrackIrregularityNode(Node):
             chunk_samples=chunk, lead_samples=int(values['lead_s'] * rate_hz),
             total_samples=(int(round(values['duration_s'] * rate_hz))
                            if values['duration_s'] > 0 else None),
-            progress=self._progress.book, ports=self)
+            progress=self._progress.book, ports=self, rail_bounds=load_rail_bounds())
         self._message = Float64MultiArray()
         self._message.layout.dim = self._layout(chunk)
         self._diagnostics = DiagnosticsPublisher(self)
@@ -104,6 +105,9 @@ class TrackIrregularityNode(Node):
 
     def warn(self, message: str, *, key: str | None = None, period_s: float = 1.0) -> None:
         throttled_warning(self, message, period_s=period_s)
+
+    def fail(self, message: str) -> None:
+        fail_node(self, message)
 
     # -- the node --------------------------------------------------------------------------
 

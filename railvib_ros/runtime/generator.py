@@ -24,6 +24,7 @@ from railvib_ros.protocol.flow import ProgressBook
 from railvib_ros.protocol.graph import TRACK_NODE
 from railvib_ros.protocol.stream import encode_chunk
 from railvib_ros.track.defects import defect_from_text
+from railvib_ros.track.plausibility import RailBounds
 from railvib_ros.track.presets import TrackPreset
 from railvib_ros.track.scaling import ScalingMode
 from railvib_ros.track.synthesis import RailProfileStream, RailProfileSynthesizer
@@ -49,6 +50,9 @@ class GeneratorPorts(Protocol):
     def warn(self, message: str, *, key: str | None = None, period_s: float = 1.0) -> None:
         """Log a warning; with a ``key``, at most once per ``period_s`` per key."""
 
+    def fail(self, message: str) -> None:
+        """End the node for a fault it cannot stream on (one fatal line, exit 1)."""
+
 
 class GeneratorRuntime:
     """The generator's stream pacing (see the module docstring).
@@ -63,13 +67,17 @@ class GeneratorRuntime:
         total_samples: the stream's length (None: endless).
         progress: the consumers' progress reports.
         ports: the node's side.
+        rail_bounds: the stream's own rail is checked against these before it goes out (the
+            simulator would refuse it): a profile beyond them ends the node.
         clock_s: a monotonic clock (s).
     """
 
     def __init__(self, *, stream: RailProfileStream, stream_id: str, rate_hz: float,
                  rate_scale: float, chunk_samples: int, lead_samples: int,
                  total_samples: int | None, progress: ProgressBook, ports: GeneratorPorts,
+                 rail_bounds: RailBounds | None = None,
                  clock_s: Callable[[], float] = time.monotonic) -> None:
+        self._rail_bounds = rail_bounds
         self.stream = stream
         self.stream_id = stream_id
         self.rate_hz = rate_hz
@@ -127,7 +135,16 @@ class GeneratorRuntime:
                     self.ended = True
                     return False
             last = stream.next_index + count == self._total_samples
-            self._ports.publish_chunk(encode_chunk(*stream.next_chunk(count)), last=last)
+            first, positions_m, left_m, right_m = stream.next_chunk(count)
+            if self._rail_bounds is not None:
+                problem = self._rail_bounds.problem(positions_m,
+                                                    np.column_stack([left_m, right_m]))
+                if problem:
+                    self._ports.fail(f'the profile at {positions_m[0]:.6g} m is no plausible '
+                                     f'rail ({problem}; config/rail_bounds.yaml): not streamed')
+                    return False
+            self._ports.publish_chunk(encode_chunk(first, positions_m, left_m, right_m),
+                                      last=last)
             self._sent_at_s = self._clock_s()
         return True
 

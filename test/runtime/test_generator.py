@@ -8,6 +8,7 @@ import pytest
 
 from railvib_ros.protocol.flow import ProgressBook, simulator_report
 from railvib_ros.runtime.generator import GeneratorRuntime, synthesizer_from_parameters
+from railvib_ros.track.plausibility import load_rail_bounds, RailBounds
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
@@ -18,6 +19,7 @@ RATE_HZ = 1000.0
 class Ports:
     chunks: list[np.ndarray] = field(default_factory=list)
     last: list[bool] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)
 
     def missing_peers(self) -> list[str]:
         return []
@@ -32,9 +34,12 @@ class Ports:
     def warn(self, message: str, *, key: str | None = None, period_s: float = 1.0) -> None:
         pass
 
+    def fail(self, message: str) -> None:
+        self.failures.append(message)
+
 
 def _runtime(*, rate_scale: float = 1.0, chunk: int = 10, lead: int = 100,
-             total: int | None = None):
+             total: int | None = None, rail_bounds: RailBounds | None = None):
     clock = [0.0]
     synthesizer = RailProfileSynthesizer.from_preset(load_track_config().preset(None))
     book = ProgressBook()
@@ -42,7 +47,7 @@ def _runtime(*, rate_scale: float = 1.0, chunk: int = 10, lead: int = 100,
     runtime = GeneratorRuntime(stream=synthesizer.stream(), stream_id='s', rate_hz=RATE_HZ,
                                rate_scale=rate_scale, chunk_samples=chunk, lead_samples=lead,
                                total_samples=total, progress=book, ports=ports,
-                               clock_s=lambda: clock[0])
+                               rail_bounds=rail_bounds, clock_s=lambda: clock[0])
     runtime.wait_to_start()
     return runtime, ports, book, clock
 
@@ -104,3 +109,19 @@ def test_the_parameters_override_the_preset_and_a_bad_band_is_one_line():
     assert changed.seed == 3 and changed.speed_m_per_s == 10.0
     with pytest.raises(ConfigError, match='band_wavelength_m must be "shortest,longest"'):
         synthesizer_from_parameters(preset, values, {**overrides, 'band_wavelength_m': '1'})
+
+
+def test_the_stream_within_the_rail_bounds_goes_out_and_beyond_them_ends_the_node():
+    runtime, ports, _, _ = _runtime(rate_scale=0.0, total=500, lead=1000,
+                                    rail_bounds=load_rail_bounds())
+    runtime.run()
+    assert _sent(ports) == 500 and not ports.failures   # the default preset: a plausible rail
+    # bounds the preset (~30 mm) leaves once its fade-in is past 1 mm: what went out is within
+    # them, the first chunk beyond them does not go out, and the node is ended
+    tight = RailBounds(max_height_m=1e-3, max_slope=0.2, max_curvature_per_m=100.0)
+    runtime, ports, _, _ = _runtime(rate_scale=0.0, total=500, lead=1000, rail_bounds=tight)
+    runtime.run()
+    sent = np.concatenate(ports.chunks).reshape(-1, 4)
+    assert np.abs(sent[:, 2:]).max() <= 1e-3 and _sent(ports) < 500
+    assert len(ports.failures) == 1
+    assert 'no plausible rail (rail height' in ports.failures[0]
