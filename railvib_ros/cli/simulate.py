@@ -34,6 +34,7 @@ from railvib_ros.model.outputs import RunResult
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
+from railvib_ros.track.plausibility import load_rail_bounds
 
 __all__ = ['first_step_on_the_rail', 'INPUT_COLUMNS', 'main', 'read_profile_csv',
            'write_outputs_csv']
@@ -47,8 +48,8 @@ def read_profile_csv(path: Path) -> np.ndarray:
     """Read an (N, 3) array of front-axle samples from ``path``.
 
     Raises:
-        InputFileError: missing file, wrong header, non-numeric or non-finite values, or
-            positions that do not increase.
+        InputFileError: missing file, wrong header, non-numeric or non-finite values,
+            positions that do not increase, or a rail beyond config/rail_bounds.yaml.
     """
     try:
         with path.open(encoding='utf-8') as stream:
@@ -68,6 +69,9 @@ def read_profile_csv(path: Path) -> np.ndarray:
         raise InputFileError(f'{path}: non-finite value at line {row}')
     if np.any(np.diff(data[:, 0]) <= 0):
         raise InputFileError(f'{path}: position_m must increase from row to row')
+    problem = load_rail_bounds().problem(data[:, 0], data[:, 1:])
+    if problem:
+        raise InputFileError(f'{path}: no plausible rail: {problem} (config/rail_bounds.yaml)')
     return data
 
 

@@ -105,6 +105,9 @@ def test_simulate_rejects_bad_input_with_one_line(tmp_path, capsys):
     _profile(bad, np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]))
     assert simulate.main([str(bad), str(tmp_path / 'o.csv')]) == 2
     assert 'must increase' in capsys.readouterr().err
+    _profile(bad, np.array([[0.0, 0.0, 0.0], [0.02, 1.0, 1.0]]))   # a 1 m rail (rail_bounds)
+    assert simulate.main([str(bad), str(tmp_path / 'o.csv')]) == 2
+    assert 'no plausible rail: rail height 1 m beyond 0.5 m' in capsys.readouterr().err
     _profile(bad, np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]))
     assert simulate.main([str(bad), str(tmp_path / 'o.csv'), '--ks3', '-5']) == 2
     assert '--ks3 must be a finite number > 0' in capsys.readouterr().err
