@@ -27,7 +27,7 @@ from railvib_ros.recording import recorded_counts
 
 NODE_NAMES = (graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE)
 LAUNCH_TIMEOUT_S = 120.0
-STIFFNESS = 'elastic_layer_stiffness_n_per_m'
+STIFFNESS = graph.STIFFNESS_PARAMETER
 
 
 @dataclass
@@ -206,15 +206,20 @@ def test_ros2_param_set_of_a_bad_value_is_refused_with_a_reason(launched, ros2_t
 
 def test_sigint_ends_the_launch_cleanly_and_railvib_analyze_reads_the_bag(
         launched, ros2_tools, run_command, tmp_path):
+    # a live change of its own (the other tests' may have gone to another worker's launch),
+    # then the ramp's 0.5 s and more on the record
+    output = _ros2(ros2_tools, launched.env, 'param', 'set', f'/{graph.SIMULATOR_NODE}',
+                   STIFFNESS, '1.7e8')
+    assert 'Set parameter successful' in output, output
     before = recorded_counts(launched.bag)[graph.STEP_TOPIC]
-    _wait_recorded(launched, {graph.STEP_TOPIC: before + 500})  # it ran on through the sets
+    _wait_recorded(launched, {graph.STEP_TOPIC: before + 1500})
     assert launched.stop() == 0, launched.output()[-3000:]
     output = launched.output()
     assert 'Traceback' not in output and '[FATAL]' not in output, output[-4000:]
     records = read_step_records(launched.bag)
     np.testing.assert_array_equal(records.step_index, np.arange(1, len(records.step_index) + 1))
-    # the live changes above are in the record
-    assert {1.0e8, 2.0e8, 1.5e8} <= set(np.unique(records.stiffness_n_per_m)), np.unique(
+    # the live change is in the record, ramped in from the value before it
+    assert 1.7e8 in set(np.unique(records.stiffness_n_per_m)), np.unique(
         records.stiffness_n_per_m)
     report = run_command([str(ros2_tools.ros2), 'run', graph.PACKAGE_NAME, 'railvib',
                           'analyze', str(launched.bag), '--no-figures', '--output-dir',

@@ -8,7 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from railvib_ros.protocol import graph
-from railvib_ros.harness.graph_runner import CLIENT_NODE
+from railvib_ros.harness.graph_runner import CLIENT_NODE, wait_for_subscribers
 from railvib_ros.nodes.common import STREAM_QOS
 
 SIM, TRACK = graph.SIMULATOR_NODE, graph.TRACK_NODE
@@ -20,8 +20,6 @@ def test_simulator_diagnostics_follow_its_counters(graph_runner, probe):
         DiagnosticArray, graph.DIAGNOSTICS_TOPIC,
         lambda message: reports.extend(s for s in message.status
                                        if s.name == f'/{SIM}'), 10)
-    chunks = probe.node.create_publisher(Float64MultiArray, graph.IRREGULARITY_TOPIC,
-                                         STREAM_QOS)
     graph_runner.start(SIM)
     graph_runner.start(TRACK, parameters={'duration_s': 10.0,
                                           'wait_for_nodes': [SIM, CLIENT_NODE]})
@@ -31,7 +29,11 @@ def test_simulator_diagnostics_follow_its_counters(graph_runner, probe):
     values = {kv.key: kv.value for kv in reports[-1].values}
     assert int(values['steps']) > 0 and int(values['chunks_accepted']) > 0
     assert reports[-1].hardware_id == 'railvib_ros'
-    # a malformed chunk (layout of 3 fields): dropped, an error in the next report
+    # a malformed chunk (layout of 3 fields) from a second publisher of the stream: dropped,
+    # an error in the next report (so is the second publisher, while it is there)
+    chunks = probe.node.create_publisher(Float64MultiArray, graph.IRREGULARITY_TOPIC,
+                                         STREAM_QOS)
+    wait_for_subscribers(chunks, 1, timeout_s=10.0)
     bad = Float64MultiArray()
     bad.layout.dim = [MultiArrayDimension(label='samples', size=1, stride=3),
                       MultiArrayDimension(label='index,left_m,right_m', size=3, stride=1)]
@@ -42,6 +44,11 @@ def test_simulator_diagnostics_follow_its_counters(graph_runner, probe):
                                  and '1 malformed chunk(s)' in r.message
                                  for r in reports[seen:]), timeout_s=10.0,
                      describe=lambda: [(r.level, r.message) for r in reports[seen:]])
+    assert any('1 other generator(s) on the stream' in r.message for r in reports[seen:])
+    probe.node.destroy_publisher(chunks)
+    seen = len(reports)
+    probe.wait_until(lambda: any('other generator' not in r.message for r in reports[seen:]),
+                     timeout_s=10.0)
     # a refused parameter change: a warning; then, nothing new, OK again
     assert not probe.set_parameter(SIM, 'elastic_layer_stiffness_n_per_m', math.nan).successful
     seen = len(reports)

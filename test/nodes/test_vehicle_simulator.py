@@ -357,7 +357,8 @@ def test_bad_stream_messages_are_dropped_and_counted(graph_runner, probe):
     status = probe.statuses[-1]
     assert status['chunks'] == {'accepted': 3, 'gap': 1, 'restart': 1, 'resync': 0,
                                 'implausible': 0, 'stale': 2, 'rate_mismatch': 0,
-                                'malformed': 2, 'non_finite': 2}
+                                'malformed': 2, 'non_finite': 2, 'implausible_rail': 0,
+                                'overflow': 0}
     assert status['missing_samples'] == status['bridged_samples'] == 20
     assert status['segments'] == 2
     records = decode_records(probe.records())
