@@ -361,11 +361,12 @@ def fail_node(node: Node, message: str) -> None:
 def quiet_at_shutdown(node: Node, callback: Callable[[], None]) -> Callable[[], None]:
     """``callback`` for a timer that publishes or queries the graph: a SIGINT or SIGTERM may
     shut the context down while the executor runs it, and the error that raises then is the
-    shutdown, not a failure (rclpy would log it as a fatal exception in the callback)."""
+    shutdown, not a failure (rclpy would log it as a fatal exception in the callback); so is a
+    KeyboardInterrupt the signal raised inside a graph query (seen under load)."""
     def run() -> None:
         try:
             callback()
-        except Exception:  # noqa: BLE001 - rclpy raises RCLError (not exported) when dead
+        except (Exception, KeyboardInterrupt):  # noqa: BLE001 - rclpy's RCLError when dead
             if node.context.ok():
                 raise
 

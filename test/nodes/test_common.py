@@ -99,3 +99,20 @@ def test_a_config_dir_that_does_not_exist_is_refused(start_up):
     assert code == 2
     assert lines == ['vehicle_simulator: error: RAILVIB_CONFIG_DIR=/nonexistent: '
                      'not a directory']
+
+
+def test_a_timer_callback_cut_by_the_shutdown_is_quiet_and_a_live_one_is_not():
+    # a SIGINT can raise KeyboardInterrupt inside a graph query of a timer callback while the
+    # context shuts down (seen under load: a fatal line and a traceback at a clean stop)
+    from types import SimpleNamespace
+
+    from railvib_ros.nodes.common import quiet_at_shutdown
+
+    def cut() -> None:
+        raise KeyboardInterrupt
+
+    stopping = SimpleNamespace(context=SimpleNamespace(ok=lambda: False))
+    quiet_at_shutdown(stopping, cut)()              # swallowed: the shutdown
+    running = SimpleNamespace(context=SimpleNamespace(ok=lambda: True))
+    with pytest.raises(KeyboardInterrupt):
+        quiet_at_shutdown(running, cut)()
