@@ -105,6 +105,12 @@ class VehicleSimulator:
         self._bank: ModalFilterBank | None = None   # built by the first run that needs it
 
     @property
+    def ramping(self) -> bool:
+        """A live change is being ramped in: every step blends two models (its parameters are
+        those of that step only)."""
+        return self._ramp.active
+
+    @property
     def params(self) -> VehicleParameters:
         """The parameters in effect at the last step (blended Ks3/Cs3 during a ramp)."""
         return self._ramp.blended_params or self._params

@@ -250,6 +250,12 @@ class SimulatorRuntime:
             self.simulator.apply(plan)
             self._transients.change(ramp_s)
             self.counters.stiffness_changes += 1
+        if self.simulator.ramping and len(steps_samples) > 1:
+            # the record carries the Ks3/Cs3 of its own step: while a ramp moves them every
+            # step, the steps go one at a time
+            for index, samples in enumerate(steps_samples):
+                self.step([samples], starved=starved and index == 0)
+            return
         steps = self.follower.push_steps(
             steps_samples, new_segment=steps_samples[0][0].begins_segment, starved=starved)
         if steps_samples[-1][-1].ends_stream:  # the last steps on the rail continued past it

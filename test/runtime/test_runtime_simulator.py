@@ -116,20 +116,29 @@ def test_records_go_out_in_batches_and_a_partial_one_before_a_wait(
     np.testing.assert_array_equal(np.vstack(ports.batches), np.array(ports.records))
 
 
+@pytest.mark.parametrize('pacing', ['realtime', 'lockstep'])
 def test_a_live_stiffness_change_applies_between_steps_over_its_ramp(
-        runtime_factory, chunk_messages, feed):
-    runtime, ports, _ = runtime_factory(stiffness_ramp_s=0.05)
+        runtime_factory, chunk_messages, feed, pacing):
+    # lock-step takes the steps queued in batches: each record still has its own step's Ks3
+    runtime, ports, _ = runtime_factory(stiffness_ramp_s=0.05, pacing=pacing)
     before = runtime.simulator.params.elastic_layer_stiffness_n_per_m
     messages = chunk_messages(30)
     feed(runtime, messages[:5])
     changed_at = len(ports.records)
     runtime.change_elastic_layer(stiffness_n_per_m=2.0 * before)
-    feed(runtime, messages[5:])
+    if pacing == 'realtime':
+        feed(runtime, messages[5:])
+    else:  # all queued first: batches of up to lockstep_batch_steps across the ramp
+        for message in messages[5:]:
+            runtime.put_chunk(*message)
+        while not runtime.inputs.short_of_a_step():
+            runtime.cycle()
     stiffness = np.array(ports.records)[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')]
     assert np.all(stiffness[:changed_at] == before)
     assert np.all(np.diff(stiffness) >= 0) and stiffness[-1] == 2.0 * before
-    ramping = np.count_nonzero((stiffness > before) & (stiffness < 2.0 * before))
-    assert 0.05 / STEP_S - 2 <= ramping <= 0.05 / STEP_S    # over the 50 ms ramp
+    ramping = (stiffness > before) & (stiffness < 2.0 * before)
+    assert 0.05 / STEP_S - 2 <= np.count_nonzero(ramping) <= 0.05 / STEP_S  # the 50 ms ramp
+    assert np.all(np.diff(stiffness[ramping]) > 0)          # a new Ks3 every step of it
     assert runtime.status()['stiffness_changes'] == 1
 
 
