@@ -24,6 +24,7 @@ from typing import Callable, Iterator, NoReturn, Protocol, runtime_checkable
 
 import rclpy
 import yaml
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -36,11 +37,11 @@ from rclpy.qos_overriding_options import QoSOverridingOptions
 from railvib_ros.config import read_yaml
 from railvib_ros.errors import ConfigError, RailvibError
 
-__all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ExecutorKind', 'EXIT_CONFIG_ERROR',
-           'EXIT_OK', 'EXIT_WORKER_FAILED', 'fail_node', 'LATCHED_QOS', 'log_at_exit',
-           'make_executor', 'ProgressListener', 'quiet_at_shutdown', 'run_node',
-           'run_until_shutdown', 'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher',
-           'STREAM_QOS', 'Throttle', 'throttled_warning']
+__all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ended_by_shutdown', 'ExecutorKind',
+           'EXIT_CONFIG_ERROR', 'EXIT_OK', 'EXIT_WORKER_FAILED', 'fail_node', 'LATCHED_QOS',
+           'log_at_exit', 'make_executor', 'ProgressListener', 'quiet_at_shutdown', 'run_node',
+           'run_until_shutdown', 'SHUTDOWN_GRACE_S', 'SPIN_TIMEOUT_S', 'spin_until_shutdown',
+           'stream_publisher', 'STREAM_QOS', 'Throttle', 'throttled_warning']
 
 EXIT_OK = 0
 EXIT_WORKER_FAILED = 1
@@ -71,6 +72,10 @@ CLOCK_QOS = QoSProfile(
 """QoS of ``/clock``: what rclpy's TimeSource subscribes with (best effort, depth 1)."""
 
 SPIN_TIMEOUT_S = 0.1
+# rclpy shuts the contexts down on a thread of its own after a signal, while the main thread may
+# already raise the signal's KeyboardInterrupt (or the error it turns into inside rclpy's C++
+# glue): an error is the shutdown's if the context goes down within this time (s).
+SHUTDOWN_GRACE_S = 1.0
 """Longest a spin call blocks (s): bounds the latency of noticing a shutdown."""
 
 
@@ -121,8 +126,21 @@ def spin_until_shutdown(executor: Executor) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:  # noqa: BLE001 - RCLError when a signal lands between ok() and the wait
-        if rclpy.ok():
+        if not ended_by_shutdown(rclpy.get_default_context()):
             raise
+
+
+def ended_by_shutdown(context: Context, *, grace_s: float = SHUTDOWN_GRACE_S) -> bool:
+    """Whether an error just raised is the shutdown's: ``context`` is down, or goes down within
+    ``grace_s`` (s) — a signal's KeyboardInterrupt can come before rclpy's signal thread has
+    shut the context down (seen under load: a pybind11 "Unable to convert call argument" from
+    ``spin_once``, a KeyboardInterrupt inside a graph query)."""
+    deadline_s = time.monotonic() + grace_s
+    while context.ok():
+        if time.monotonic() >= deadline_s:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def run_node(
@@ -340,7 +358,7 @@ def run_until_shutdown(node: Node, body: Callable[[], None]) -> None:
     try:
         body()
     except Exception as exc:  # noqa: BLE001 - rclpy raises RCLError (not exported) when dead
-        if not node.context.ok():
+        if ended_by_shutdown(node.context):
             return
         _FAILED_NODES.add(node)
         traceback.print_exc()
@@ -367,7 +385,7 @@ def quiet_at_shutdown(node: Node, callback: Callable[[], None]) -> Callable[[], 
         try:
             callback()
         except (Exception, KeyboardInterrupt):  # noqa: BLE001 - rclpy's RCLError when dead
-            if node.context.ok():
+            if not ended_by_shutdown(node.context):
                 raise
 
     return run

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -102,17 +103,26 @@ def test_a_config_dir_that_does_not_exist_is_refused(start_up):
 
 
 def test_a_timer_callback_cut_by_the_shutdown_is_quiet_and_a_live_one_is_not():
-    # a SIGINT can raise KeyboardInterrupt inside a graph query of a timer callback while the
-    # context shuts down (seen under load: a fatal line and a traceback at a clean stop)
+    # a SIGINT can raise KeyboardInterrupt inside a graph query of a timer callback before
+    # rclpy's signal thread has shut the context down (seen under load: a fatal line and a
+    # traceback at a clean stop)
     from types import SimpleNamespace
 
-    from railvib_ros.nodes.common import quiet_at_shutdown
+    from railvib_ros.nodes.common import quiet_at_shutdown, SHUTDOWN_GRACE_S
 
     def cut() -> None:
         raise KeyboardInterrupt
 
-    stopping = SimpleNamespace(context=SimpleNamespace(ok=lambda: False))
+    def context_going_down_after(delay_s: float) -> SimpleNamespace:
+        down_at_s = time.monotonic() + delay_s
+        return SimpleNamespace(ok=lambda: time.monotonic() < down_at_s)
+
+    stopping = SimpleNamespace(context=context_going_down_after(0.0))
     quiet_at_shutdown(stopping, cut)()              # swallowed: the shutdown
-    running = SimpleNamespace(context=SimpleNamespace(ok=lambda: True))
+    shutting = SimpleNamespace(context=context_going_down_after(SHUTDOWN_GRACE_S / 4))
+    quiet_at_shutdown(shutting, cut)()              # swallowed: the signal came first
+    running = SimpleNamespace(context=context_going_down_after(float('inf')))
+    started_s = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
         quiet_at_shutdown(running, cut)()
+    assert time.monotonic() - started_s >= SHUTDOWN_GRACE_S
