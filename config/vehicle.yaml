@@ -33,6 +33,11 @@ presets:
     secondary_damping_n_s_per_m: 500.0
     elastic_layer_stiffness_n_per_m: 1.42e+3   # Table 2, no. 1
     elastic_layer_damping_n_s_per_m: 270.0
+    # what Ks3 and Cs3 may be set to, in this file and live: the paper's Table 2 as printed
+    # (1.42e3-3.62e3 N/m) and Table 1's Cs3, with margin (this preset is not a real vehicle)
+    elastic_layer_range:
+      stiffness_n_per_m: [1.0e+3, 1.0e+4]
+      damping_n_s_per_m: [0.0, 1.0e+4]
     axle_half_spacing_m: 1.25       # l1: axle to bogie pivot
     bogie_half_spacing_m: 9.0       # l2: bogie pivot to car centre
     primary_lateral_arm_m: 1.25     # b1
@@ -76,6 +81,16 @@ presets:
     elastic_layer_stiffness_n_per_m: 1.0e+8
     # Rubber loss factor η ≈ 0.1 around 80 Hz: c = η·k/ω = 0.1·1e+8/(2π·80) ≈ 2e+4 N·s/m.
     elastic_layer_damping_n_s_per_m: 2.0e+4
+    # What Ks3 and Cs3 may be set to, in this file and live. Resilient wheels: 50-200 kN/mm
+    # radial (5e+7-2e+8 N/m; Continental's wheel springs, continental-railway.com, "Wheel
+    # Springs"); highly resilient ones are softer. From 1e+7 N/m (a layer compressed 7.5 mm
+    # under the 74.5 kN it carries: softer than any wheel) to 1e+10 N/m (6.5 x the contact
+    # stiffness 1.546e+9 N/m: the layer is rigid there). Cs3 = η·Ks3/ω up to a loss factor
+    # η of 0.5 at 80 Hz on the stiffest layer. The paper's Table 2 read as kN/m (1.4-3.6 MN/m,
+    # the sweep) lies below: softer than a real wheel, it is an offline study only.
+    elastic_layer_range:
+      stiffness_n_per_m: [1.0e+7, 1.0e+10]
+      damping_n_s_per_m: [0.0, 1.0e+7]
     axle_half_spacing_m: 1.25       # l1, Table 1 (bogie wheelbase 2.5 m)
     bogie_half_spacing_m: 9.0       # l2, Table 1 (bogie centres 18 m)
     primary_lateral_arm_m: 1.0      # b1: axle boxes 2.0 m apart, typical for standard gauge
@@ -130,6 +145,10 @@ simulation:
   # a ramped live change of Ks3/Cs3 compiles the system at stages this far apart (s, ~2 ms
   # each, linear contact) and blends between neighbouring stages every step
   elastic_layer_ramp_stage_s: 0.05
+  # a live change of Ks3 is ramped over at least this (s) per decade it spans (whatever
+  # stiffness_ramp_s says): on the default track 1e+7 <-> 1e+10 N/m in 3 s peaks within 0.8 %
+  # of the runs at either stiffness, in 0.5 s at 2.5x (docs/ros_graph.md, the live parameters)
+  elastic_layer_ramp_s_per_decade: 1.0
   # a stream segment that begins on a rail not at rest (a stream that moved, a simulator that
   # joined a running stream) is faded in from its first heights over this time (s), as the
   # generator fades its profile in at the start: the vehicle starts at rest, the rail does not

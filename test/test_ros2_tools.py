@@ -158,6 +158,7 @@ BAD_SETS = [
     (STIFFNESS, 'abc', f"{STIFFNESS} must be a number, got 'abc'"),
     (STIFFNESS, 'true', f'{STIFFNESS} must be a number, got True'),
     (STIFFNESS, '1.0e12', 'out of range'),
+    (STIFFNESS, '1.0e2', 'out of range'),  # in 0.2's range; below the physical preset's
     (STIFFNESS, '.nan', 'out of range'),
     ('pacing', 'lockstep', 'Trying to set a read-only parameter: pacing'),
 ]
@@ -199,6 +200,8 @@ def test_ros2_param_set_of_a_bad_value_is_refused_with_a_reason(launched, ros2_t
                           f'/{graph.SIMULATOR_NODE}', name)
         # the refused value left the parameter as it was, type included
         assert 'Type: double' in described or name == 'pacing', described
+        if name == STIFFNESS:  # the range the user is told is the preset's
+            assert 'Min value: 10000000.0' in described, described
 
     _at_once({f'{name} {text}': functools.partial(refused, name, text, reason)
               for name, text, reason in BAD_SETS})

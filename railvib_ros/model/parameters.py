@@ -8,9 +8,9 @@ from dataclasses import dataclass
 from railvib_ros.config import Field, in_range, non_negative, one_of, positive
 from railvib_ros.model.reconstruction import Reconstruction
 
-__all__ = ['ContactModel', 'Integrator', 'SIMULATION_SCHEMA', 'SimulationSettings',
-           'TRACK_LAYER_SCHEMA', 'TrackLayer', 'TrackSupport', 'VEHICLE_SCHEMA',
-           'VehicleParameters']
+__all__ = ['ContactModel', 'ElasticLayerRange', 'Integrator', 'SIMULATION_SCHEMA',
+           'SimulationSettings', 'TRACK_LAYER_SCHEMA', 'TrackLayer', 'TrackSupport',
+           'VEHICLE_SCHEMA', 'VehicleParameters']
 
 
 class ContactModel(str, enum.Enum):
@@ -45,6 +45,26 @@ class TrackSupport:
 
     name: str
     layers: tuple[TrackLayer, ...]
+
+
+@dataclass(frozen=True)
+class ElasticLayerRange:
+    """The elastic-layer Ks3 (N/m) and Cs3 (N·s/m) a preset may be set to, bounds included:
+    in its file and by a live change (``config/vehicle.yaml`` says where each comes from)."""
+
+    stiffness_n_per_m: tuple[float, float]
+    damping_n_s_per_m: tuple[float, float]
+
+    def problem(self, stiffness_n_per_m: float | None = None,
+                damping_n_s_per_m: float | None = None) -> str | None:
+        """Why a layer of these values (``None``: not changed) is outside, or ``None``."""
+        for name, value, (low, high), unit in (
+                ('stiffness Ks3', stiffness_n_per_m, self.stiffness_n_per_m, 'N/m'),
+                ('damping Cs3', damping_n_s_per_m, self.damping_n_s_per_m, 'N·s/m')):
+            if value is not None and not low <= value <= high:
+                return (f'elastic-layer {name} {value:g} {unit} is outside the preset\'s '
+                        f'range {low:g}-{high:g} {unit} (config/vehicle.yaml)')
+        return None
 
 
 @dataclass(frozen=True)
@@ -87,6 +107,8 @@ class VehicleParameters:
     conical tread, from the wheel radius)."""
     sweep_ks3_scale: float
     track_support: TrackSupport | None = None
+    elastic_layer_range: ElasticLayerRange | None = None
+    """What Ks3 and Cs3 may be set to (``None``: anything the model can take)."""
 
     def with_elastic_layer(
         self, *, stiffness_n_per_m: float | None = None, damping_n_s_per_m: float | None = None,
@@ -112,6 +134,8 @@ class SimulationSettings:
     rail_reconstruction: Reconstruction
     hertz_tolerance_n: float
     elastic_layer_ramp_stage_s: float
+    elastic_layer_ramp_s_per_decade: float
+    """A live change of Ks3 is ramped over at least this (s) per decade it spans."""
     segment_fade_in_s: float
     absurd_static_deflection_m: float
 
@@ -121,16 +145,45 @@ class SimulationSettings:
         return self.output_step_s / self.substeps
 
 
-_NON_NEGATIVE_KEYS = ('primary_damping_n_s_per_m', 'secondary_damping_n_s_per_m',
-                      'elastic_layer_damping_n_s_per_m')
+# What a file may give each value: envelopes wide around the rail vehicles there are, trams to
+# locomotives (Iwnicki (ed.), Handbook of Railway Vehicle Dynamics, CRC 2006, ch. 2-3; the
+# paper's Table 1 in both readings inside), so that a value outside is a slip, not a vehicle
+# (a hub of 1e-12 kg). Stiffnesses admit Table 1 as printed (1.7e3 N/m): the static sag it
+# gives is what judges that (static_deflection_warning); the elastic layer is judged against
+# the preset's own elastic_layer_range.
+_ENVELOPES = {
+    'gravity_m_per_s2': (9.7, 9.9),               # Earth's surface: 9.78-9.83
+    'car_mass_kg': (5.0e3, 2.0e5),
+    'car_pitch_inertia_kg_m2': (1.0e4, 3.0e7),    # ~m·L²/12: 1.7e6 for 52 t over 20 m
+    'car_roll_inertia_kg_m2': (1.0e3, 5.0e6),
+    'bogie_mass_kg': (300.0, 2.0e4),
+    'bogie_pitch_inertia_kg_m2': (50.0, 5.0e4),
+    'bogie_roll_inertia_kg_m2': (50.0, 5.0e4),
+    'wheelset_mass_kg': (200.0, 5.0e3),
+    'wheelset_roll_inertia_kg_m2': (20.0, 5.0e3),
+    'hub_mass_kg': (10.0, 2.0e3),                 # the tyre and hub outside the rubber
+    'primary_stiffness_n_per_m': (1.0e3, 1.0e8),
+    'primary_damping_n_s_per_m': (0.0, 1.0e6),
+    'secondary_stiffness_n_per_m': (1.0e3, 1.0e8),
+    'secondary_damping_n_s_per_m': (0.0, 1.0e6),
+    'axle_half_spacing_m': (0.5, 2.5),            # bogie wheelbases 1-5 m
+    'bogie_half_spacing_m': (1.0, 15.0),
+    'primary_lateral_arm_m': (0.3, 2.5),
+    'secondary_lateral_arm_m': (0.3, 2.5),
+    'wheel_lateral_arm_m': (0.3, 2.0),            # half the contact spacing: 0.5-0.87 m
+    'wheel_radius_m': (0.15, 0.65),
+    'rail_head_radius_m': (0.08, 1.0),            # rail crowns: 0.2-0.5 m
+    'youngs_modulus_pa': (1.5e11, 2.5e11),        # wheel and rail steels
+    'poisson_ratio': (0.25, 0.35),
+}
 
 VEHICLE_SCHEMA: dict[str, Field] = {
-    field.name: Field(float, non_negative if field.name in _NON_NEGATIVE_KEYS else positive)
-    for field in dataclasses.fields(VehicleParameters)
-    if field.name not in ('track_support', 'hertz_coefficient')
+    'elastic_layer_stiffness_n_per_m': Field(float, positive),
+    'elastic_layer_damping_n_s_per_m': Field(float, non_negative),
+    'hertz_coefficient': Field(str, one_of('paper', 'zhai')),
+    'sweep_ks3_scale': Field(float, positive),
+    **{key: Field(float, in_range(*bounds)) for key, bounds in _ENVELOPES.items()},
 }
-VEHICLE_SCHEMA['poisson_ratio'] = Field(float, in_range(0.0, 0.4999))
-VEHICLE_SCHEMA['hertz_coefficient'] = Field(str, one_of('paper', 'zhai'))
 
 TRACK_LAYER_SCHEMA: dict[str, Field] = {
     'name': Field(str),
@@ -147,6 +200,7 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'rail_reconstruction': Field(str, one_of(*(r.value for r in Reconstruction))),
     'hertz_tolerance_n': Field(float, positive),
     'elastic_layer_ramp_stage_s': Field(float, in_range(1e-4, 1.0)),
+    'elastic_layer_ramp_s_per_decade': Field(float, in_range(0.0, 60.0)),
     'segment_fade_in_s': Field(float, in_range(0.0, 10.0)),
     'absurd_static_deflection_m': Field(float, positive),
 }

@@ -12,8 +12,9 @@ from railvib_ros.config import (
 from railvib_ros.errors import ConfigError
 from railvib_ros.model.assembly import static_equilibrium
 from railvib_ros.model.parameters import (
-    ContactModel, Integrator, Reconstruction, SIMULATION_SCHEMA, SimulationSettings,
-    TRACK_LAYER_SCHEMA, TrackLayer, TrackSupport, VEHICLE_SCHEMA, VehicleParameters)
+    ContactModel, ElasticLayerRange, Integrator, Reconstruction, SIMULATION_SCHEMA,
+    SimulationSettings, TRACK_LAYER_SCHEMA, TrackLayer, TrackSupport, VEHICLE_SCHEMA,
+    VehicleParameters)
 from railvib_ros.model.track_support import spread_over_rail_seats
 
 __all__ = ['load_vehicle_config', 'logger', 'static_deflection_warning', 'VEHICLE_FILE',
@@ -24,6 +25,8 @@ _TOP_KEYS = ('default_preset', 'table2_ks3_n_per_m', 'presets', 'simulation', 's
 # a vehicle file without them (version 0.1's) runs on the rigid track
 _TRACK_KEYS = ('default_track_support', 'track_supports')
 _RIGID = 'rigid'
+_RANGE_KEY = 'elastic_layer_range'
+_RANGE_SCHEMA = {'stiffness_n_per_m': Field(list), 'damping_n_s_per_m': Field(list)}
 _SPREAD_SCHEMA = {'sleeper_spacing_m': Field(float, positive),
                   'rail_bending_stiffness_n_m2': Field(float, positive)}
 logger = logging.getLogger(__name__)
@@ -122,10 +125,8 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
         ConfigError: one line naming the file and the offending key.
     """
     source, data = load_preset_file(path, VEHICLE_FILE, _TOP_KEYS, optional=_TRACK_KEYS)
-    presets = {
-        name: VehicleParameters(**validate(values, VEHICLE_SCHEMA,
-                                           source=f'{source}: presets.{name}'))
-        for name, values in data['presets'].items()}
+    presets = {name: _preset(values, f'{source}: presets.{name}')
+               for name, values in data['presets'].items()}
     settings = _settings(data['simulation'], f'{source}: simulation')
     if not isinstance(data['schemes'], dict):
         raise ConfigError(f'{source}: schemes: must be a mapping of scheme names')
@@ -160,6 +161,32 @@ def load_vehicle_config(path: Path | str | None = None) -> VehicleConfig:
     return config
 
 
+def _preset(values: object, source: str) -> VehicleParameters:
+    """A ``presets`` entry: the schema's values and the ``elastic_layer_range`` they must be
+    in."""
+    if not isinstance(values, dict):
+        raise ConfigError(f'{source}: must be a mapping of parameters')
+    if _RANGE_KEY not in values:
+        raise ConfigError(f'{source}: {_RANGE_KEY}: missing key')
+    bounds = validate(values[_RANGE_KEY], _RANGE_SCHEMA, source=f'{source}: {_RANGE_KEY}')
+    for key, pair in bounds.items():
+        if len(pair) != 2 or not 0 <= pair[0] <= pair[1]:
+            raise ConfigError(f'{source}: {_RANGE_KEY}: {key}: must be [low, high] with '
+                              f'0 <= low <= high (got {pair!r})')
+    layer_range = ElasticLayerRange(**{key: tuple(pair) for key, pair in bounds.items()})
+    params = VehicleParameters(**validate({k: v for k, v in values.items() if k != _RANGE_KEY},
+                                          VEHICLE_SCHEMA, source=source),
+                               elastic_layer_range=layer_range)
+    for key, problem in (
+            ('elastic_layer_stiffness_n_per_m', layer_range.problem(
+                stiffness_n_per_m=params.elastic_layer_stiffness_n_per_m)),
+            ('elastic_layer_damping_n_s_per_m', layer_range.problem(
+                damping_n_s_per_m=params.elastic_layer_damping_n_s_per_m))):
+        if problem:
+            raise ConfigError(f'{source}: {key}: {problem}')
+    return params
+
+
 def _track_support(name: str, values: object, source: str) -> TrackSupport | None:
     """A ``track_supports`` entry: ``layers`` (per wheel, or per rail seat with ``spread``)."""
     if not isinstance(values, dict):
@@ -192,6 +219,7 @@ def _settings(values: object, source: str) -> SimulationSettings:
         rail_reconstruction=Reconstruction(raw['rail_reconstruction']),
         hertz_tolerance_n=raw['hertz_tolerance_n'],
         elastic_layer_ramp_stage_s=raw['elastic_layer_ramp_stage_s'],
+        elastic_layer_ramp_s_per_decade=raw['elastic_layer_ramp_s_per_decade'],
         segment_fade_in_s=raw['segment_fade_in_s'],
         absurd_static_deflection_m=raw['absurd_static_deflection_m'])
 

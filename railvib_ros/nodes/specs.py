@@ -5,20 +5,43 @@ recorder's few are in its own module.
 """
 from __future__ import annotations
 
+import dataclasses
+from typing import TYPE_CHECKING
+
 from railvib_ros.nodes.parameters import ParameterSpec
 from railvib_ros.protocol import graph
 
-__all__ = ['SIMULATOR_LIVE_SPECS', 'SIMULATOR_SPECS', 'TRACK_OVERRIDE_SPECS', 'TRACK_SPECS']
+if TYPE_CHECKING:  # the generator and recorder import this module: not the model
+    from railvib_ros.model.parameters import VehicleParameters
 
-# the preset supplies these two defaults; everything else comes from config/nodes.yaml
+__all__ = ['live_specs_of', 'SIMULATOR_LIVE_SPECS', 'SIMULATOR_SPECS', 'TRACK_OVERRIDE_SPECS',
+           'TRACK_SPECS']
+
+# the preset supplies these two defaults and their ranges (its elastic_layer_range);
+# everything else comes from config/nodes.yaml
 SIMULATOR_LIVE_SPECS = (
     ParameterSpec(graph.STIFFNESS_PARAMETER, float,
-                  'elastic-layer stiffness Ks3 per wheel (N/m); live',
+                  'elastic-layer stiffness Ks3 per wheel (N/m), within the preset\'s range; live',
                   read_only=False, low=1.0e2, high=1.0e10),
     ParameterSpec(graph.DAMPING_PARAMETER, float,
-                  'elastic-layer damping Cs3 per wheel (N·s/m); live',
-                  read_only=False, low=0.0, high=1.0e7),
+                  'elastic-layer damping Cs3 per wheel (N·s/m), within the preset\'s range; '
+                  'live', read_only=False, low=0.0, high=1.0e7),
 )
+
+
+def live_specs_of(params: VehicleParameters) -> tuple[ParameterSpec, ...]:
+    """:data:`SIMULATOR_LIVE_SPECS` with the ranges of ``params``' elastic_layer_range (a
+    preset of config/vehicle.yaml always has one)."""
+    layer_range = params.elastic_layer_range
+    if layer_range is None:
+        return SIMULATOR_LIVE_SPECS
+    stiffness, damping = SIMULATOR_LIVE_SPECS
+    return (dataclasses.replace(stiffness, low=layer_range.stiffness_n_per_m[0],
+                                high=layer_range.stiffness_n_per_m[1]),
+            dataclasses.replace(damping, low=layer_range.damping_n_s_per_m[0],
+                                high=layer_range.damping_n_s_per_m[1]))
+
+
 SIMULATOR_SPECS = (
     ParameterSpec('vehicle_preset', str, 'vehicle preset of vehicle.yaml ("" = default)'),
     ParameterSpec('track_support', str, 'the track under each wheel, of vehicle.yaml\'s '

@@ -30,7 +30,7 @@ from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of,
     refuse_unknown_parameters)
 from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
-from railvib_ros.nodes.specs import SIMULATOR_LIVE_SPECS, SIMULATOR_SPECS
+from railvib_ros.nodes.specs import live_specs_of, SIMULATOR_SPECS
 from railvib_ros.nodes.step_outputs import StepPublishers
 from railvib_ros.protocol import graph
 from railvib_ros.protocol.flow import REPEAT_S, REPORT_PERIOD_S, simulator_report
@@ -51,7 +51,8 @@ class VehicleSimulatorNode(Node):
         super().__init__(graph.SIMULATOR_NODE)
         values = declare_parameters(self, SIMULATOR_SPECS, node_defaults(graph.SIMULATOR_NODE))
         config, params, settings = load_model(values)
-        live = declare_parameters(self, SIMULATOR_LIVE_SPECS, {
+        live_specs = live_specs_of(params)
+        live = declare_parameters(self, live_specs, {
             STIFFNESS: params.elastic_layer_stiffness_n_per_m,
             DAMPING: params.elastic_layer_damping_n_s_per_m})
         refuse_unknown_parameters(self)
@@ -76,7 +77,7 @@ class VehicleSimulatorNode(Node):
             wait_for_progress=self._progress.wait if self._progress else time.sleep)
         self.create_subscription(Float64MultiArray, graph.relative(graph.IRREGULARITY_TOPIC),
                                  self._on_chunk, STREAM_QOS)
-        specs = {spec.name: spec for spec in SIMULATOR_SPECS + SIMULATOR_LIVE_SPECS}
+        specs = {spec.name: spec for spec in SIMULATOR_SPECS + live_specs}
         numeric_forms = numeric_forms_of(specs)
 
         def before_set(parameters: list) -> list:
@@ -157,8 +158,14 @@ class VehicleSimulatorNode(Node):
         self.runtime.ramp_s = values.get(RAMP, self.runtime.ramp_s)
         if STIFFNESS in values or DAMPING in values:
             # compiled here, on the executor thread: the stepping thread only applies it
-            self.runtime.change_elastic_layer(stiffness_n_per_m=values.get(STIFFNESS),
-                                              damping_n_s_per_m=values.get(DAMPING))
+            ramp_s = self.runtime.change_elastic_layer(
+                stiffness_n_per_m=values.get(STIFFNESS), damping_n_s_per_m=values.get(DAMPING))
+            if ramp_s > self.runtime.ramp_s:
+                per_decade_s = self.runtime.simulator.settings.elastic_layer_ramp_s_per_decade
+                self.get_logger().info(
+                    f'elastic layer: Ks3 {self.runtime.target.elastic_layer_stiffness_n_per_m:g} '
+                    f'N/m ramped over {ramp_s:.3g} s, not {self.runtime.ramp_s:g} s: a live '
+                    f'change takes at least {per_decade_s:g} s per decade (vehicle.yaml)')
 
     def _report_progress(self) -> None:
         consumed = self.runtime.inputs.consumed_index()

@@ -141,7 +141,7 @@ class SimulatorRuntime:
         self._transients = TransientWatch(step_s=self._step_s)
         # compiled changes, from the parameter thread to the stepping thread, in order
         self._plans: queue.SimpleQueue = queue.SimpleQueue()
-        self._target = self.simulator.params  # what the last accepted change asked for
+        self._target_params = self.simulator.params  # what the last accepted change asked for
         self.ramp_s = 0.0
         # tells this run's records from a restarted or a second simulator's (exact in a double)
         self.run_id = random.getrandbits(52)
@@ -162,15 +162,41 @@ class SimulatorRuntime:
 
     # -- the parameter thread ------------------------------------------------------------
 
+    @property
+    def target(self) -> VehicleParameters:
+        """The parameters the last accepted live change asked for (a ramp may be on its way)."""
+        return self._target_params
+
     def change_elastic_layer(self, *, stiffness_n_per_m: float | None = None,
-                             damping_n_s_per_m: float | None = None) -> None:
-        """Plan a live change (compiled here) over :attr:`ramp_s`; the stepper applies it."""
-        target = self._target = self._target.with_elastic_layer(
-            stiffness_n_per_m=stiffness_n_per_m, damping_n_s_per_m=damping_n_s_per_m)
-        self._plans.put((self.simulator.plan_elastic_layer(
+                             damping_n_s_per_m: float | None = None) -> float:
+        """Plan a live change (compiled here) for the stepper to apply; return its ramp (s).
+
+        The ramp is :attr:`ramp_s`, or longer for a large change of Ks3: at least the
+        settings' ``elastic_layer_ramp_s_per_decade`` per decade between the last change's
+        target and this one (a faster ramp across decades rings the hub modes:
+        config/vehicle.yaml).
+
+        Raises:
+            ParameterRangeError: a value outside the preset's ``elastic_layer_range`` (or one
+                the model cannot take); nothing is changed.
+        """
+        layer_range = self._target_params.elastic_layer_range
+        problem = layer_range and layer_range.problem(stiffness_n_per_m, damping_n_s_per_m)
+        if problem:
+            raise ParameterRangeError(problem)
+        before = self._target_params
+        target = before.with_elastic_layer(stiffness_n_per_m=stiffness_n_per_m,
+                                           damping_n_s_per_m=damping_n_s_per_m)
+        decades = abs(np.log10(target.elastic_layer_stiffness_n_per_m
+                               / before.elastic_layer_stiffness_n_per_m))
+        ramp_s = max(self.ramp_s,
+                     decades * self.simulator.settings.elastic_layer_ramp_s_per_decade)
+        plan = self.simulator.plan_elastic_layer(
             stiffness_n_per_m=target.elastic_layer_stiffness_n_per_m,
-            damping_n_s_per_m=target.elastic_layer_damping_n_s_per_m, ramp_s=self.ramp_s),
-            self.ramp_s))
+            damping_n_s_per_m=target.elastic_layer_damping_n_s_per_m, ramp_s=ramp_s)
+        self._target_params = target
+        self._plans.put((plan, ramp_s))
+        return ramp_s
 
     def put_chunk(self, labels: list[str], sizes: list[int], data: np.ndarray) -> CheckedChunk:
         """One irregularity message (the subscription's thread)."""

@@ -51,13 +51,21 @@ _DELETE = object()
 
 
 @pytest.mark.parametrize('key, value, reason', [
-    ('car_mass_kg', -1.0, 'must be > 0'),
-    ('primary_stiffness_n_per_m', 0.0, 'must be > 0'),
+    ('car_mass_kg', -1.0, 'must be in [5000.0, 200000.0]'),
+    ('primary_stiffness_n_per_m', 0.0, 'must be in [1000.0, 100000000.0]'),
+    ('hub_mass_kg', 1e-12, 'must be in [10.0, 2000.0]'),     # started normally in 0.2
+    ('elastic_layer_stiffness_n_per_m', 1.0e2,
+     "stiffness Ks3 100 N/m is outside the preset's range 1e+07-1e+10 N/m"),
+    ('elastic_layer_damping_n_s_per_m', 2.0e7, 'damping Cs3 2e+07'),
+    ('elastic_layer_range', {'stiffness_n_per_m': [1.0e10, 1.0e7], 'damping_n_s_per_m': [0, 1]},
+     'stiffness_n_per_m: must be [low, high] with 0 <= low <= high'),
+    ('elastic_layer_range', {'stiffness_n_per_m': [1.0e7, 1.0e10]}, 'damping_n_s_per_m: missing'),
+    ('elastic_layer_range', _DELETE, 'elastic_layer_range: missing key'),
     ('hub_mass_kg', 'heavy', 'must be a number'),
     ('bogie_mass_kg', float('nan'), 'must be finite'),
     ('wheel_radius_m', _DELETE, 'missing key'),
     ('wheel_colour', 'red', 'unknown key'),
-    ('poisson_ratio', 0.7, 'must be in'),
+    ('poisson_ratio', 0.7, 'must be in [0.25, 0.35]'),
     ('hertz_coefficient', 'guessed', 'must be one of paper, zhai'),
 ])
 def test_bad_preset_gives_one_line_error(tmp_path, key, value, reason):
@@ -118,3 +126,22 @@ def test_schemes_and_overrides(vehicle_config):
         vehicle_config.scheme('fast')
     with pytest.raises(ConfigError, match='rail_reconstruction: unknown value'):
         vehicle_config.settings(rail_reconstruction='cubic')
+
+
+def test_the_schema_bounds_every_parameter_and_both_presets_are_inside(vehicle_config):
+    import dataclasses
+
+    from railvib_ros.model.parameters import VEHICLE_SCHEMA, VehicleParameters
+
+    assert set(VEHICLE_SCHEMA) == {field.name for field in dataclasses.fields(VehicleParameters)
+                                   } - {'track_support', 'elastic_layer_range'}
+    for name in ('paper_as_printed', 'physical'):
+        params = vehicle_config.preset(name)
+        layer = params.elastic_layer_range
+        assert layer.problem(params.elastic_layer_stiffness_n_per_m,
+                             params.elastic_layer_damping_n_s_per_m) is None
+    # the physical range holds real resilient wheels, 50-200 kN/mm radial (the source in
+    # config/vehicle.yaml), and no layer that sags more than 7.5 mm under its static load
+    physical = vehicle_config.preset('physical').elastic_layer_range
+    assert physical.problem(5.0e7, None) is None and physical.problem(2.0e8, None) is None
+    assert physical.problem(0.99e7, None) and physical.problem(1.01e10, None)

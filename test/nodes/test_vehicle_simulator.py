@@ -241,6 +241,7 @@ def test_live_stiffness_change_and_refusals(graph_runner, probe, offline):
         'zero': (STIFFNESS, 0.0),
         'negative': (STIFFNESS, -5.0e7),
         'too large': (STIFFNESS, 1.0e12),
+        'below the physical preset\'s range (1e7 N/m: config/vehicle.yaml)': (STIFFNESS, 1.0e2),
         'wrong type': (STIFFNESS, 'stiff'),
         'not a number, as ros2 param set sends it': (STIFFNESS, get_parameter_value('stiff')),
         'a number too large, as ros2 param set sends it': (STIFFNESS,

@@ -59,12 +59,15 @@ class RecordingPorts:
         self.warnings.append(message)
 
 
-def make_runtime(runtime_args: dict[str, Any] | None = None,
+def make_runtime(runtime_args: dict[str, Any] | None = None, *,
+                 stiffness_n_per_m: float | None = None,
                  **overrides: Any) -> tuple[SimulatorRuntime, RecordingPorts, FakeClock]:
     """The runtime of the simulator's config/nodes.yaml parameters (with ``overrides``;
-    ``runtime_args``: more of SimulatorRuntime's arguments), its ports and its clock."""
+    ``runtime_args``: more of SimulatorRuntime's arguments; the preset's Ks3 or
+    ``stiffness_n_per_m``), its ports and its clock."""
     values = {**node_defaults(SIMULATOR_NODE), **overrides}
     _, params, settings = load_model(values)
+    params = params.with_elastic_layer(stiffness_n_per_m=stiffness_n_per_m)
     clock = FakeClock()
     ports = RecordingPorts(clock)
     runtime = build_runtime(values, params, settings, ports=ports, clock_s=clock,

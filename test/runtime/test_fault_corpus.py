@@ -192,6 +192,12 @@ CASES = {
     'a chunk 0.3 m above the rail before it': (
         _with(CLEAN, FAULT_AT, _heights_plus(CLEAN[FAULT_AT], 0.3)),
         {'implausible_rail': 1, 'gap': 1}, 1, CHUNK),
+    # a second generator from 1.5 s on, its chunks between the first one's: the newest stream
+    # is followed, the other's chunks are stale (docs/ros_graph.md; the node also counts the
+    # second publisher on the graph: test/nodes/test_diagnostics.py)
+    'a second generator': (CLEAN[:FAULT_AT] + [chunk for pair in zip(
+        CLEAN[FAULT_AT:], _stream(stream_id='b', seed=11)) for chunk in pair],
+        {'restart': 1, 'stale': CHUNKS - FAULT_AT - 1}, 2, 0),  # the first before b's
     # a valid 20 MB chunk: beyond the real-time queue, refused whole; the stream goes on
     'a 625 000-sample chunk': (CLEAN[:FAULT_AT] + [_huge_chunk(625_000)] + CLEAN[FAULT_AT:],
                                {'overflow': 1}, 1, 0),
@@ -211,12 +217,13 @@ def test_fault_is_refused_or_handled_and_outputs_stay_physical(name, clean, runt
     _bounded(run, clean)
 
 
+@pytest.mark.parametrize('max_queue_s', [10.0, 1.0])   # config/nodes.yaml's, the smallest
 def test_a_burst_beyond_the_queue_is_refused_chunk_by_chunk_and_never_cuts_the_rail(
-        clean, runtime_factory, feed):
+        clean, runtime_factory, feed, max_queue_s):
     # 10 000 chunks at once (100 s of track) before the stepping thread takes any: the queue
-    # (max_queue_s, 10 s) takes what fits, refuses the rest whole; the stream that goes on
-    # after them is a new segment, the model never steps across a cut
-    runtime, ports, _ = runtime_factory()
+    # (max_queue_s) takes what fits, refuses the rest whole; the stream that goes on after
+    # them is a new segment, the model never steps across a cut
+    runtime, ports, _ = runtime_factory(max_queue_s=max_queue_s)
     burst = _stream(count=10_000)
     feed(runtime, [(c.labels, c.sizes, c.data) for c in burst[:FAULT_AT]])
     for chunk in burst[FAULT_AT:]:
@@ -224,10 +231,43 @@ def test_a_burst_beyond_the_queue_is_refused_chunk_by_chunk_and_never_cuts_the_r
     later = _stream(count=10_000 + 300)[10_000:]
     feed(runtime, [(c.labels, c.sizes, c.data) for c in later])
     status = runtime.status()
-    queued = 10_000 // CHUNK  # max_queue_s of config/nodes.yaml at 1 kHz, in chunks
+    queued = int(max_queue_s * RATE_HZ) // CHUNK  # what the queue holds, in chunks
     assert status['chunks']['overflow'] >= 10_000 - FAULT_AT - queued - 1
     assert status['chunks']['resync'] == 1 and status['segments'] == 2
     steps = ports.steps
     accel = np.array([s.result.hub_acceleration_m_per_s2 for s in steps])
     np.testing.assert_array_equal([s.step_index for s in steps], np.arange(1, len(steps) + 1))
     assert np.abs(accel).max() <= BOUND * np.abs(clean.accel).max()
+
+
+KS3_CHANGES = {
+    # name: {chunk after FAULT_AT: Ks3 (N/m)}, asked for at once (stiffness_ramp_s 0)
+    'to the stiff end at once': {0: 1.0e10},               # 16x the unfaulted peak, ramped 0
+    'to the soft end and back at once': {0: 1.0e7, 200: 1.0e10},
+    'toggled across the range every 0.1 s': {number: (1.0e7, 1.0e10)[number // 10 % 2]
+                                             for number in range(0, 2 * CHUNKS - FAULT_AT, 10)},
+}
+
+
+@pytest.mark.parametrize('name', list(KS3_CHANGES))
+def test_live_ks3_jumps_stay_within_the_unfaulted_runs(name, runtime_factory, feed):
+    # the Ks3 fault of the issue inside the physical preset's range (1e2 is refused now): each
+    # change is ramped at the stated pace per decade (vehicle.yaml) whatever stiffness_ramp_s
+    # asks, so the hubs never see more than the runs at a fixed Ks3 do
+    changes = KS3_CHANGES[name]
+    chunks = [(c.labels, c.sizes, c.data) for c in _stream(count=2 * CHUNKS)]
+    runtime, ports, _ = runtime_factory(stiffness_ramp_s=0.0)
+    feed(runtime, chunks[:FAULT_AT])
+    for number, chunk in enumerate(chunks[FAULT_AT:]):
+        if number in changes:
+            runtime.change_elastic_layer(stiffness_n_per_m=changes[number])
+        feed(runtime, [chunk])
+    accel = np.array([s.result.hub_acceleration_m_per_s2 for s in ports.steps])
+    assert runtime.status()['stiffness_changes'] == len(changes)
+    references = []
+    for stiffness_n_per_m in (1.0e7, 1.0e8, 1.0e10):   # 1e8: the preset's
+        fixed, fixed_ports, _ = runtime_factory(stiffness_n_per_m=stiffness_n_per_m)
+        feed(fixed, chunks)
+        references.append(np.abs([s.result.hub_acceleration_m_per_s2
+                                  for s in fixed_ports.steps]).max())
+    assert np.all(np.isfinite(accel)) and np.abs(accel).max() <= BOUND * max(references)

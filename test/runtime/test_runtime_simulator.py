@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 
+from railvib_ros.errors import ParameterRangeError
 from railvib_ros.protocol.flow import OUTPUT_WINDOW_STEPS, ProgressBook, recorder_report
 from railvib_ros.protocol.step_record import decode_records, STEP_FIELDS
 from railvib_ros.runtime.simulator import build_runtime, load_model
@@ -125,7 +126,8 @@ def test_a_live_stiffness_change_applies_between_steps_over_its_ramp(
     messages = chunk_messages(30)
     feed(runtime, messages[:5])
     changed_at = len(ports.records)
-    runtime.change_elastic_layer(stiffness_n_per_m=2.0 * before)
+    # 0.04 decade: the 50 ms asked for is more than the stated pace needs (41 ms)
+    runtime.change_elastic_layer(stiffness_n_per_m=1.1 * before)
     if pacing == 'realtime':
         feed(runtime, messages[5:])
     else:  # all queued first: batches of up to lockstep_batch_steps across the ramp
@@ -135,11 +137,43 @@ def test_a_live_stiffness_change_applies_between_steps_over_its_ramp(
             runtime.cycle()
     stiffness = np.array(ports.records)[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')]
     assert np.all(stiffness[:changed_at] == before)
-    assert np.all(np.diff(stiffness) >= 0) and stiffness[-1] == 2.0 * before
-    ramping = (stiffness > before) & (stiffness < 2.0 * before)
+    assert np.all(np.diff(stiffness) >= 0) and stiffness[-1] == 1.1 * before
+    ramping = (stiffness > before) & (stiffness < 1.1 * before)
     assert 0.05 / STEP_S - 2 <= np.count_nonzero(ramping) <= 0.05 / STEP_S  # the 50 ms ramp
     assert np.all(np.diff(stiffness[ramping]) > 0)          # a new Ks3 every step of it
     assert runtime.status()['stiffness_changes'] == 1
+
+
+def test_a_live_change_outside_the_presets_range_is_refused_and_changes_nothing(
+        runtime_factory, chunk_messages, feed):
+    runtime, ports, _ = runtime_factory()
+    before = runtime.simulator.params
+    for change in ({'stiffness_n_per_m': 1.0e2}, {'stiffness_n_per_m': 1.0e12},
+                   {'damping_n_s_per_m': 2.0e7},
+                   {'stiffness_n_per_m': 2.0e8, 'damping_n_s_per_m': -1.0}):
+        with pytest.raises(ParameterRangeError, match="outside the preset's range"):
+            runtime.change_elastic_layer(**change)
+    feed(runtime, chunk_messages(20))
+    records = np.array(ports.records)
+    assert np.all(records[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')]
+                  == before.elastic_layer_stiffness_n_per_m)
+    assert runtime.target == before and runtime.status()['stiffness_changes'] == 0
+
+
+def test_a_change_across_decades_takes_the_stated_time_per_decade(
+        runtime_factory, chunk_messages, feed):
+    # 1e8 -> 1e10 N/m asked for at once: two decades, ramped over 2 x the settings' pace
+    runtime, ports, _ = runtime_factory(stiffness_ramp_s=0.0)
+    per_decade_s = runtime.simulator.settings.elastic_layer_ramp_s_per_decade
+    assert per_decade_s > 0
+    feed(runtime, chunk_messages(5))
+    ramp_s = runtime.change_elastic_layer(stiffness_n_per_m=1.0e10)
+    assert ramp_s == pytest.approx(2.0 * per_decade_s)
+    feed(runtime, chunk_messages(int(ramp_s / STEP_S / 10) + 20)[5:])
+    stiffness = np.array(ports.records)[:, STEP_FIELDS.index('elastic_layer_stiffness_n_per_m')]
+    ramping = (stiffness > 1.0e8) & (stiffness < 1.0e10)
+    assert np.count_nonzero(ramping) == pytest.approx(ramp_s / STEP_S, abs=2)
+    assert np.all(np.diff(stiffness) >= 0) and stiffness[-1] == 1.0e10
 
 
 def test_lockstep_holds_while_a_recorder_is_a_window_behind(runtime_factory, chunk_messages):
