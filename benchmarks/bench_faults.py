@@ -25,14 +25,23 @@ suite, ``-m stress`` for all 10): ``--start-stream-s`` of track each time, and p
 runs whose bag holds every step from step 1 and every chunk from sample 0, and the time from
 the first start until the recorder had them all.
 
+Two faults of the graph that are not a kill: a second generator started at ``--fault-s`` on
+the same topic (the newest stream is followed, the simulator reports ``other_generators``),
+and Ks3 set alternately to 1e7 and 1e10 N/m every 0.1 s, 30 times, through the parameter
+service (each change ramped at the stated pace per decade). The stream's own faults (bad,
+implausible, oversized chunks, bursts) are the corpus's, through the node's runtime:
+test/runtime/test_fault_corpus.py.
+
 Usage: ``.venv/bin/python benchmarks/bench_faults.py [--seconds 8] [--fault-s 3] [--keep DIR]
-[--start-runs 10] [--start-stream-s 0.3] [--only-start-orders]``.
+[--cases none,...] [--start-runs 10] [--start-stream-s 0.3] [--only-start-orders]``.
 """
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import os
+import re
 import signal
 import tempfile
 import time
@@ -50,7 +59,14 @@ from railvib_ros.recording import recorded_counts, repair_bag
 from railvib_ros.protocol.step_record import decode_records
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
-CASES = ('none', TRACK, SIM, RECORDER)
+SECOND_GENERATOR, KS3_TOGGLED = 'second generator', 'Ks3 toggled'
+CASES = ('none', TRACK, SIM, RECORDER, SECOND_GENERATOR, KS3_TOGGLED)
+KILLED = (TRACK, SIM, RECORDER)
+FINAL_STATUS = re.compile(r'final status: (\{.*\})')
+TOGGLE_PERIOD_S, TOGGLES = 0.1, 30
+TOGGLE_KS3_N_PER_M = (1.0e7, 1.0e10)
+"""Ks3 toggled: set alternately to the ends of the physical preset's range every 0.1 s, 30
+times (1e2 <-> 1e10, the issue's case, is refused now)."""
 RESTART_AFTER_S = 0.5
 WINDOW_S = 2.0
 LOOKAHEAD = kernel(load_vehicle_config().simulation.rail_reconstruction).lookahead
@@ -83,6 +99,39 @@ class StepProbe:
         self._node.destroy_node()
 
 
+class ParameterSetter:
+    """A persistent client of the simulator's ``set_parameters`` service (one discovery)."""
+
+    def __init__(self, context: Any) -> None:
+        import rclpy
+        from rcl_interfaces.srv import SetParameters
+
+        self._node = rclpy.create_node('bench_faults_setter', context=context,
+                                       start_parameter_services=False)
+        self._client = self._node.create_client(SetParameters, f'/{SIM}/set_parameters')
+        if not self._client.wait_for_service(timeout_sec=30.0):
+            raise TimeoutError(f'/{SIM}/set_parameters not available')
+        self.refused: list[str] = []
+
+    def set(self, name: str, value: float) -> None:
+        """Set one double parameter; a refusal's reason is kept in :attr:`refused`."""
+        import rclpy
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()])
+        future = self._client.call_async(request)
+        rclpy.spin_until_future_complete(self._node, future, timeout_sec=10.0)
+        result = future.result()
+        if result is None or not result.results[0].successful:
+            self.refused.append(result.results[0].reason if result else 'no answer')
+
+    def close(self) -> None:
+        """Destroy the node."""
+        self._node.destroy_node()
+
+
 def recorded_steps(bag: Path) -> int:
     """Step messages in the recorder's current metadata.yaml (kept current every 1 s)."""
     return recorded_counts(bag).get(graph.STEP_TOPIC, 0)
@@ -94,6 +143,7 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
     full_run = graph.full_run_parameters()
     track = {'duration_s': seconds, **full_run[TRACK]}
     simulated_before_kill = None
+    refused: list[str] = []
     with GraphRunner(log_dir=work / f'logs_{fault}') as runner:
         probe = StepProbe(runner.client_context())
         runner.start(RECORDER, parameters={'bag_path': str(bag)})
@@ -101,7 +151,20 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
         runner.start(TRACK, parameters=track)
         wait_until(lambda: recorded_steps(bag) >= fault_s * 1000, 60.0 + fault_s)
         fault_ns = time.time_ns()
-        if fault != 'none':
+        if fault == SECOND_GENERATOR:
+            # the same executable once more, its stream on the graph's topic, at once
+            runner.start(TRACK, namespace='/second', parameters={
+                **track, 'wait_for_nodes': []},
+                ros_args=['-r', f'{graph.relative(graph.IRREGULARITY_TOPIC)}:='
+                                f'{graph.IRREGULARITY_TOPIC}'])
+        elif fault == KS3_TOGGLED:
+            setter = ParameterSetter(runner.client_context())
+            for number in range(TOGGLES):
+                setter.set(graph.STIFFNESS_PARAMETER, TOGGLE_KS3_N_PER_M[number % 2])
+                time.sleep(TOGGLE_PERIOD_S)
+            refused = setter.refused
+            setter.close()
+        elif fault != 'none':
             node = runner.nodes.pop(fault)
             os.kill(node.process.pid, signal.SIGKILL)
             # the simulator's last step the probe had (an upper bound of what reached the
@@ -126,6 +189,8 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
             wait_until(settled, 60.0 + 2 * seconds)
             runner.stop()
         probe.close()
+        statuses = FINAL_STATUS.findall(runner.nodes[SIM].stderr()) if SIM in runner.nodes else []
+    final = json.loads(statuses[-1]) if statuses else {}
     report = repair_bag(bag)
     rows, stamps, samples = [], [], 0
     with AnyReader([bag]) as reader:
@@ -158,7 +223,10 @@ def run_case(fault: str, work: Path, seconds: float, fault_s: float) -> dict[str
         'simulated_before_kill': simulated_before_kill if fault == RECORDER else None,
         'peak_after_m_per_s2': float(peak[after].max()) if after.any() else float('nan'),
         'peak_m_per_s2': float(peak.max()), 'runs': runs, 'segments': segments,
-        'bridged': int(records.bridged.sum())}
+        'bridged': int(records.bridged.sum()), 'refused': refused,
+        'other_generators': final.get('other_generators', 0),
+        'stiffness_range_n_per_m': (float(records.stiffness_n_per_m.min()),
+                                    float(records.stiffness_n_per_m.max()))}
 
 
 def first_stream_samples(bag: Path) -> list[int]:
@@ -231,6 +299,8 @@ def main() -> int:
     parser.add_argument('--seconds', type=float, default=8.0, help='track streamed (s)')
     parser.add_argument('--fault-s', type=float, default=3.0, help='fault after this (s)')
     parser.add_argument('--keep', type=Path, help='keep bags and logs here')
+    parser.add_argument('--cases', default=','.join(CASES),
+                        help=f'comma-separated, of: {", ".join(CASES)} (none always runs)')
     parser.add_argument('--start-runs', type=int, default=0,
                         help='also start the nodes at once in each order this many times')
     parser.add_argument('--start-stream-s', type=float, default=0.3,
@@ -243,11 +313,12 @@ def main() -> int:
     if arguments.only_start_orders:
         start_orders(work, arguments.start_runs or 10, arguments.start_stream_s)
         return 0
-    results = [run_case(fault, work, arguments.seconds, arguments.fault_s) for fault in CASES]
+    chosen = ['none'] + [case for case in CASES[1:] if case in arguments.cases.split(',')]
+    results = [run_case(fault, work, arguments.seconds, arguments.fault_s) for fault in chosen]
     reference = results[0]['peak_m_per_s2']
     print(f'{arguments.seconds:g} s of track, fault at {arguments.fault_s:g} s; largest |hub '
           f'acceleration| of the run without a fault {reference:.3g} m/s²\n')
-    print('| kill -9 of | steps in bag | steps lost | readable after repair | max \\|a_hub\\| '
+    print('| fault | steps in bag | steps lost | readable after repair | max \\|a_hub\\| '
           '2 s after (× no-fault max) | marked as |')
     print('|---|---|---|---|---|---|')
     for result in results:
@@ -256,9 +327,16 @@ def main() -> int:
             'published before the kill' if result['simulated_before_kill'] else '')
         marked = (f'{result["runs"]} simulator run(s), {result["segments"]} segment(s), '
                   f'{result["bridged"]} bridged step(s)')
+        if result['fault'] == KS3_TOGGLED:
+            low, high = result['stiffness_range_n_per_m']
+            marked += (f'; Ks3 recorded {low:.3g}-{high:.3g} N/m, '
+                       f'{len(result["refused"])} of {TOGGLES} changes refused')
+        if result['fault'] == SECOND_GENERATOR:
+            marked += f'; other_generators {result["other_generators"]} (ERROR)'
+        label = f'kill -9 of {result["fault"]}' if result['fault'] in KILLED else result['fault']
         peak = result['peak_after_m_per_s2']
         after = 'not recorded' if np.isnan(peak) else f'{peak:.3g} m/s² ({peak / reference:.2f})'
-        print(f'| {result["fault"]} | {result["steps"]} | {result["lost"]} | {readable} | '
+        print(f'| {label} | {result["steps"]} | {result["lost"]} | {readable} | '
               f'{after} | {marked} |')
     if arguments.start_runs:
         start_orders(work, arguments.start_runs, arguments.start_stream_s)

@@ -5,22 +5,31 @@ outputs) in memory, writes ``metadata.yaml`` only at close, and keeps an sqlite3
 transaction until then: a killed recorder left nothing readable. :class:`CrashSafeWriter` wraps
 it and, at every :meth:`~CrashSafeWriter.checkpoint`, closes the pending MCAP chunk (with its
 message index) and flushes it to the file, or commits the sqlite3 transaction (write-ahead log),
-and rewrites ``metadata.yaml`` with the counts so far. A checkpoint every 0.1 s puts at most
-0.1 s of messages at risk. What a killed writer leaves lacks the MCAP summary and footer; the
-messages up to the last checkpoint are recovered by :func:`railvib_ros.recording.repair_bag`,
-as ``ros2 bag reindex`` does for rosbag2.
+and rewrites ``metadata.yaml`` with the counts so far. A checkpoint every 0.05 s (the
+recorder's ``checkpoint_period_s``) puts at most 0.05 s of messages at risk. What a killed
+writer leaves lacks the MCAP summary and footer; the messages up to the last checkpoint are
+recovered by :func:`railvib_ros.recording.repair_bag`, as ``ros2 bag reindex`` does for
+rosbag2.
+
+Each closed MCAP chunk leaves a chunk-index record for the summary written at close; rosbags
+keeps them in memory (~220 B each: at the node's 20 checkpoints per second 270 kB a minute,
+16 MB an hour, measured), so :class:`SpilledChunkIndex` keeps them in an unlinked temporary file
+instead: the writer's memory stays flat however long it records.
 
 The chunk and transaction hooks use rosbags' storage objects (``McapWriter.close_chunk``,
-``Sqlite3Writer.conn``) of the pinned rosbags version; ``test/recording/test_writer.py`` kills a
-writer and checks what is readable, so a rosbags change that breaks them fails there.
+``McapWriter.chunks``, ``Sqlite3Writer.conn``) of the pinned rosbags version;
+``test/recording/test_writer.py`` kills a writer and checks what is readable, and reads a closed
+bag through its summary, so a rosbags change that breaks them fails there.
 """
 from __future__ import annotations
 
 import os
+import struct
+import tempfile
 import time
-from io import StringIO
+from io import BytesIO, StringIO
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 from rosbags.interfaces import Connection, ConnectionExtRosbag2
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -30,13 +39,53 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys.store import Typestore
 from ruamel.yaml import YAML
 
-__all__ = ['CrashSafeWriter', 'METADATA_PERIOD_S', 'STORAGES']
+__all__ = ['CrashSafeWriter', 'METADATA_PERIOD_S', 'SpilledChunkIndex', 'STORAGES']
 
 METADATA_PERIOD_S = 1.0
 """Shortest time (s, monotonic) between two rewrites of ``metadata.yaml`` by checkpoints."""
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 """Storage names (as in rosbag2's ``storage_identifier``) and their rosbags plugins."""
+
+
+class SpilledChunkIndex:
+    """Stands in for ``McapWriter.chunks``, the chunk-index records of the MCAP summary: kept
+    in an unlinked temporary file (gone with the process, even after kill -9), not in memory.
+
+    rosbags appends one record (a BytesIO at its end) per closed chunk, counts them, and at
+    close iterates them in order; so does this.
+    """
+
+    _LENGTH = struct.Struct('<I')
+
+    def __init__(self) -> None:
+        self._file = tempfile.TemporaryFile()
+        self._count = 0
+
+    def append(self, record: BytesIO) -> None:
+        """Keep one record (its bytes up to its position)."""
+        data = record.getbuffer()[:record.tell()]
+        self._file.write(self._LENGTH.pack(len(data)))
+        self._file.write(data)
+        self._count += 1
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __iter__(self) -> Iterator[BytesIO]:
+        """The records in order, each a BytesIO at its end (as rosbags' write_record reads)."""
+        self._file.flush()
+        self._file.seek(0)
+        for _ in range(self._count):
+            (length,) = self._LENGTH.unpack(self._file.read(self._LENGTH.size))
+            record = BytesIO()
+            record.write(self._file.read(length))
+            yield record
+        self._file.seek(0, os.SEEK_END)
+
+    def close(self) -> None:
+        """Release the file (its records are gone)."""
+        self._file.close()
 
 
 class CrashSafeWriter:
@@ -55,7 +104,10 @@ class CrashSafeWriter:
                               storage_plugin=STORAGES[storage])
         self._writer.open()
         self._storage = self._writer.storage
-        if isinstance(self._storage, Sqlite3Writer):
+        self._chunk_index: SpilledChunkIndex | None = None
+        if isinstance(self._storage, McapWriter):
+            self._chunk_index = self._storage.chunks = SpilledChunkIndex()  # type: ignore
+        elif isinstance(self._storage, Sqlite3Writer):
             # committed transactions survive a kill in the log; repair folds it into the file
             self._storage.conn.execute('PRAGMA journal_mode=WAL')
         self._dirty = False
@@ -107,6 +159,8 @@ class CrashSafeWriter:
             # a reader opening the file immutable (rosbags) does not look into a log
             self._storage.conn.execute('PRAGMA journal_mode=DELETE')
         self._writer.close()
+        if self._chunk_index is not None:
+            self._chunk_index.close()
 
 
 def _rosbag2_ext(connection: Connection) -> ConnectionExtRosbag2:

@@ -99,3 +99,40 @@ def test_torn_last_record_is_dropped(tmp_path: Path) -> None:
         assert 0 < len(texts) <= complete
         assert texts == [str(index) for index in range(len(texts))]
         assert report.discarded_bytes > 0  # the torn tail, not a message of it
+
+
+def test_a_long_recording_keeps_its_chunk_index_out_of_memory(tmp_path: Path) -> None:
+    # every checkpoint closes an MCAP chunk whose index record the summary needs at close:
+    # rosbags keeps them in memory (~220 B each, 16 MB an hour at 20 checkpoints/s); the
+    # writer spills them to a temporary file, and the closed bag reads through its summary
+    import tracemalloc
+
+    from rosbags.typesys import get_typestore, Stores
+
+    from railvib_ros.recording import CrashSafeWriter
+
+    store = get_typestore(Stores.ROS2_KILTED)
+    string = store.types['std_msgs/msg/String']
+    writer = CrashSafeWriter(tmp_path / 'bag', 'mcap')
+    connection = writer.add_connection('/chatter', 'std_msgs/msg/String', store)
+    written = 0
+
+    def checkpoints(count: int) -> None:
+        nonlocal written
+        for _ in range(count):
+            data = store.serialize_cdr(string(data=str(written)), 'std_msgs/msg/String')
+            writer.write(connection, 10**9 + written * 10**6, bytes(data))
+            written += 1
+            writer.checkpoint()
+
+    checkpoints(500)                 # warm-up: caches, first allocations
+    tracemalloc.start()
+    before, _ = tracemalloc.get_traced_memory()
+    checkpoints(5000)                # 4 min of the recorder's checkpoints
+    after, _ = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert after - before < 20 * 5000, after - before   # < 10 % of rosbags' own 220 B each
+    writer.close()
+    assert _read(tmp_path / 'bag') == [str(n) for n in range(written)]
+    with AnyReader([tmp_path / 'bag']) as reader:   # the summary's chunk count is right
+        assert reader.message_count == written
