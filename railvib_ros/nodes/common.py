@@ -39,9 +39,10 @@ from railvib_ros.errors import ConfigError, RailvibError
 
 __all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ended_by_shutdown', 'ExecutorKind',
            'EXIT_CONFIG_ERROR', 'EXIT_OK', 'EXIT_WORKER_FAILED', 'fail_node', 'LATCHED_QOS',
-           'log_at_exit', 'make_executor', 'ProgressListener', 'quiet_at_shutdown', 'run_node',
-           'run_until_shutdown', 'SHUTDOWN_GRACE_S', 'SPIN_TIMEOUT_S', 'spin_until_shutdown',
-           'stream_publisher', 'STREAM_QOS', 'Throttle', 'throttled_warning']
+           'log_at_exit', 'make_executor', 'ProgressListener', 'quiet_at_shutdown',
+           'RefusedPublishes', 'run_node', 'run_until_shutdown', 'SHUTDOWN_GRACE_S',
+           'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS', 'Throttle',
+           'throttled_warning']
 
 EXIT_OK = 0
 EXIT_WORKER_FAILED = 1
@@ -342,6 +343,29 @@ def throttled_warning(node: Node, message: str, *, period_s: float = 1.0) -> boo
         throttle = _THROTTLES[node] = Throttle(logger=node.get_logger(), period_s=period_s)
     caller = sys._getframe(1)
     return throttle.warning(f'{caller.f_code.co_filename}:{caller.f_lineno}', message)
+
+
+class RefusedPublishes:
+    """Publishes the middleware refused while the node runs: counted and warned about, and the
+    node goes on (the consumers' gap handling flags what they miss).
+
+    Seen under load after a reader was killed with -9: a reliable writer whose history holds
+    samples the dead reader never acknowledged blocks up to Fast DDS's max_blocking_time and
+    then fails (``RCLError: cannot publish data``), until the reader's lease ends. A refusal
+    once the shutdown began is the shutdown's: raised again.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self.count = 0
+        self._node = node
+
+    def add(self, error: RuntimeError, what: str) -> None:
+        """Count ``error`` of publishing ``what``, or raise it when the node shuts down."""
+        if not self._node.context.ok():
+            raise error
+        self.count += 1
+        throttled_warning(self._node, f'the middleware refused to publish {what} ({self.count} '
+                          f'so far; a reader killed without a goodbye?): {_one_line(error)}')
 
 
 _FAILED_NODES: weakref.WeakSet[Node] = weakref.WeakSet()

@@ -28,8 +28,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from railvib_ros.protocol import graph
 from railvib_ros.protocol.health import generator_health
 from railvib_ros.nodes.common import (
-    fail_node, ProgressListener, quiet_at_shutdown, run_node, run_until_shutdown, stream_publisher,
-    throttled_warning)
+    fail_node, ProgressListener, quiet_at_shutdown, RefusedPublishes, run_node, run_until_shutdown,
+    stream_publisher, throttled_warning)
 from railvib_ros.nodes.parameters import (
     declare_parameters, node_defaults, refuse_unknown_parameters)
 from railvib_ros.nodes.specs import TRACK_OVERRIDE_SPECS, TRACK_SPECS
@@ -67,6 +67,7 @@ class TrackIrregularityNode(Node):
         chunk = values['unpaced_chunk_samples' if values['rate_scale'] == 0 else 'chunk_samples']
         self._publisher = stream_publisher(self, Float64MultiArray,
                                            graph.relative(graph.IRREGULARITY_TOPIC))
+        self._refused = RefusedPublishes(self)
         self._gate = ReadinessGate(self, [self._publisher], values['wait_for_nodes'] or ())
         self._progress = ProgressListener(self)  # the consumers' progress (protocol.flow)
         self.runtime = GeneratorRuntime(
@@ -98,7 +99,10 @@ class TrackIrregularityNode(Node):
         if last:  # the last chunk ends exactly at duration_s and says so
             self._message.layout.dim = self._layout(len(data) // SAMPLE_FIELD_COUNT, last=True)
         self._message.data = array.array('d', data.tobytes())
-        self._publisher.publish(self._message)
+        try:
+            self._publisher.publish(self._message)
+        except RuntimeError as error:  # rcl's RCLError: the simulator sees a gap
+            self._refused.add(error, f'a chunk of {len(data) // SAMPLE_FIELD_COUNT} samples')
 
     def wait_for_progress(self, timeout_s: float) -> None:
         self._progress.wait(timeout_s)
@@ -128,7 +132,8 @@ class TrackIrregularityNode(Node):
         runtime = self.runtime
         self._diagnostics.publish(generator_health(
             missing=runtime.missing, waited_s=time.monotonic() - runtime.wait_began_s,
-            samples=runtime.stream.next_index, ended=runtime.ended))
+            samples=runtime.stream.next_index, ended=runtime.ended,
+            refused_publishes=self._refused.count))
 
     def close(self) -> None:
         """Stop the streaming thread and wait for it (run_node calls this at shutdown)."""

@@ -23,8 +23,8 @@ from std_msgs.msg import Float64MultiArray, String
 
 from railvib_ros.model.follower import FollowedStep
 from railvib_ros.nodes.common import (
-    log_at_exit, ProgressListener, quiet_at_shutdown, run_node, run_until_shutdown,
-    STREAM_QOS, Throttle)
+    log_at_exit, ProgressListener, quiet_at_shutdown, RefusedPublishes, run_node,
+    run_until_shutdown, STREAM_QOS, Throttle)
 from railvib_ros.nodes.diagnostics import DiagnosticsPublisher
 from railvib_ros.nodes.parameters import (
     check_parameter_changes, declare_parameters, node_defaults, numeric_forms_of,
@@ -62,6 +62,7 @@ class VehicleSimulatorNode(Node):
         self._counts = {'parameter_requests': 0, 'parameter_changes': 0, 'other_simulators': 0,
                         'other_generators': 0}
         self._outputs = StepPublishers(self, values)
+        self._refused = RefusedPublishes(self)
         self._status_publisher = self.create_publisher(
             String, graph.relative(graph.STATUS_TOPIC), 10)
         self._diagnostics = DiagnosticsPublisher(self)
@@ -127,10 +128,16 @@ class VehicleSimulatorNode(Node):
         return self.get_clock().now().nanoseconds
 
     def publish_step(self, step: FollowedStep, record: np.ndarray, stamp_ns: int) -> None:
-        self._outputs.publish_step(step, record, stamp_ns)
+        try:
+            self._outputs.publish_step(step, record, stamp_ns)
+        except RuntimeError as error:  # rcl's RCLError
+            self._refused.add(error, f'step {step.step_index}')
 
     def publish_batch(self, records: np.ndarray) -> None:
-        self._outputs.publish_batch(records)
+        try:
+            self._outputs.publish_batch(records)
+        except RuntimeError as error:  # rcl's RCLError
+            self._refused.add(error, f'a batch of {len(records)} records')
 
     def warn(self, message: str, *, key: str | None = None, period_s: float = 1.0) -> None:
         if key is None:
@@ -184,7 +191,8 @@ class VehicleSimulatorNode(Node):
         return {**self.runtime.status(), 'typed_messages': self._outputs.typed_messages,
                 'refused_parameters': counts['parameter_requests'] - counts['parameter_changes'],
                 'other_simulators': counts['other_simulators'],
-                'other_generators': counts['other_generators']}
+                'other_generators': counts['other_generators'],
+                'refused_publishes': self._refused.count}
 
     def _publish_status(self) -> None:
         # another publisher of step records in this domain: a second simulator (counted

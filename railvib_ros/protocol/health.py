@@ -33,6 +33,7 @@ _SIMULATOR_COUNTERS = (
     ('starvations', WARN, 'waited for track input'),
     ('refused_parameters', WARN, 'parameter changes refused'),
     ('change_transients', WARN, 'live change with a transient'),
+    ('refused_publishes', WARN, 'publishes refused by the middleware'),
 )
 _CHUNK_LEVELS = {'malformed': ERROR, 'non_finite': ERROR, 'rate_mismatch': ERROR,
                  'implausible_rail': ERROR, 'overflow': ERROR,
@@ -84,10 +85,14 @@ def simulator_health(status: Mapping, previous: Mapping | None) -> Health:
 
 
 def generator_health(*, missing: list[str], waited_s: float, samples: int,
-                     ended: bool) -> Health:
+                     ended: bool, refused_publishes: int = 0) -> Health:
     """The generator's health: waiting for ``missing`` (links of its handshake) for
-    ``waited_s``, ``samples`` streamed, the stream ``ended`` (``duration_s`` reached)."""
-    values = {'samples': str(samples), 'waiting_for': '; '.join(missing)}
+    ``waited_s``, ``samples`` streamed, the stream ``ended`` (``duration_s`` reached),
+    ``refused_publishes`` chunks the middleware refused to publish (a WARN: lost chunks)."""
+    values = {'samples': str(samples), 'waiting_for': '; '.join(missing),
+              'refused_publishes': str(refused_publishes)}
+    if refused_publishes:
+        return Health(WARN, f'{refused_publishes} chunk(s) refused by the middleware', values)
     if missing:
         return Health(WARN if waited_s > WAIT_WARN_S else OK,
                       f'waiting for: {"; ".join(missing)}', values)

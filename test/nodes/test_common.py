@@ -126,3 +126,31 @@ def test_a_timer_callback_cut_by_the_shutdown_is_quiet_and_a_live_one_is_not():
     with pytest.raises(KeyboardInterrupt):
         quiet_at_shutdown(running, cut)()
     assert time.monotonic() - started_s >= SHUTDOWN_GRACE_S
+
+
+def test_a_publish_the_middleware_refuses_is_counted_and_warned_the_node_goes_on():
+    # after a reader's kill -9 a reliable Fast DDS writer can fail ("cannot publish data",
+    # seen under load: the simulator's worker died with exit 1); once the shutdown began the
+    # error is the shutdown's
+    from types import SimpleNamespace
+
+    from railvib_ros.nodes.common import RefusedPublishes
+
+    warnings: list[str] = []
+
+    class Running:  # what of a node RefusedPublishes uses (weak references to it too)
+        context = SimpleNamespace(ok=lambda: True)
+
+        def get_logger(self) -> SimpleNamespace:
+            return SimpleNamespace(warning=warnings.append)
+
+    refused = RefusedPublishes(Running())
+    error = RuntimeError('Failed to publish: cannot publish data, at rmw_publish.cpp:120')
+    refused.add(error, 'step 7')
+    refused.add(error, 'step 8')
+    assert refused.count == 2
+    assert len(warnings) == 1 and 'refused to publish step 7 (1 so far' in warnings[0]
+    stopping = RefusedPublishes(SimpleNamespace(context=SimpleNamespace(ok=lambda: False)))
+    with pytest.raises(RuntimeError, match='cannot publish data'):
+        stopping.add(error, 'step 9')
+    assert stopping.count == 0

@@ -60,6 +60,16 @@ def test_a_rail_beyond_its_bounds_and_a_full_queue_are_errors():
     assert simulator_health(_grown(chunks={'overflow': 1}), QUIET).level == ERROR
 
 
+def test_publishes_the_middleware_refused_warn():
+    # a reader killed with -9 can make a reliable writer fail for a while (seen under load)
+    assert simulator_health(_grown(refused_publishes=3), QUIET).message == (
+        'stepping; 3 publishes refused by the middleware')
+    assert simulator_health(_grown(refused_publishes=3), QUIET).level == WARN
+    refused = generator_health(missing=[], waited_s=9, samples=500, ended=False,
+                               refused_publishes=2)
+    assert refused.level == WARN and refused.values['refused_publishes'] == '2'
+
+
 def test_a_generator_waiting_long_for_its_consumers_warns():
     waiting = {'missing': ['/bag_recorder: no ready report (not started?)'], 'samples': 0,
                'ended': False}
