@@ -106,8 +106,12 @@ class ParameterSetter:
         import rclpy
         from rcl_interfaces.srv import SetParameters
 
+        from rclpy.executors import SingleThreadedExecutor
+
         self._node = rclpy.create_node('bench_faults_setter', context=context,
                                        start_parameter_services=False)
+        self._executor = SingleThreadedExecutor(context=context)
+        self._executor.add_node(self._node)
         self._client = self._node.create_client(SetParameters, f'/{SIM}/set_parameters')
         if not self._client.wait_for_service(timeout_sec=30.0):
             raise TimeoutError(f'/{SIM}/set_parameters not available')
@@ -115,20 +119,20 @@ class ParameterSetter:
 
     def set(self, name: str, value: float) -> None:
         """Set one double parameter; a refusal's reason is kept in :attr:`refused`."""
-        import rclpy
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
 
         request = SetParameters.Request(
             parameters=[Parameter(name, value=value).to_parameter_msg()])
         future = self._client.call_async(request)
-        rclpy.spin_until_future_complete(self._node, future, timeout_sec=10.0)
+        self._executor.spin_until_future_complete(future, timeout_sec=10.0)
         result = future.result()
         if result is None or not result.results[0].successful:
             self.refused.append(result.results[0].reason if result else 'no answer')
 
     def close(self) -> None:
         """Destroy the node."""
+        self._executor.shutdown()
         self._node.destroy_node()
 
 
