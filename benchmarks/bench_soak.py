@@ -6,7 +6,9 @@ of ``--minutes`` of track, and samples each node's resident memory (``VmRSS`` of
 ``/proc/<pid>/status``) and CPU time every ``--sample-s``. Prints one row per ``--row-minutes``
 (RSS of each node in MB, CPU % of one core over the row), then the simulator's final counters
 (steps, skipped deadlines, dropped samples, lateness) and the bag's message counts from its
-summary. Not part of the suite (an hour of wall time); results in docs/benchmarks.md.
+summary; each row also has the steps and skipped deadlines of its minutes (from the status).
+Run it on a machine left alone: a busy one makes the real-time loop skip deadlines. Not part
+of the suite (an hour of wall time); results in docs/benchmarks.md.
 
 Usage: ``.venv/bin/python benchmarks/bench_soak.py [--minutes 60] [--row-minutes 10]``.
 """
@@ -57,10 +59,12 @@ def soak(minutes: float, row_minutes: float, sample_s: float, work: Path) -> int
         wait_until(lambda: probe.steps() > 0, 60.0)
         names = list(pids)
         print('minute  ' + '  '.join(f'{n + " RSS MB":>24}' for n in names)
-              + '  ' + '  '.join(f'{n + " CPU %":>24}' for n in names), flush=True)
+              + '  ' + '  '.join(f'{n + " CPU %":>24}' for n in names)
+              + '  steps  skipped deadlines', flush=True)
         began = time.monotonic()
         last_cpu = {name: cpu_seconds(pid) for name, pid in pids.items()}
         last_row = began
+        last_status = dict(probe.statuses[-1])
         row = 0
         rows = [(0.0, {name: rss_mb(pid) for name, pid in pids.items()})]
         print(f'{0.0:6.1f}  ' + '  '.join(f'{rows[0][1][n]:24.1f}' for n in names), flush=True)
@@ -75,8 +79,13 @@ def soak(minutes: float, row_minutes: float, sample_s: float, work: Path) -> int
             share = {name: 100 * (cpu[name] - last_cpu[name]) / (now - last_row)
                      for name in names}
             rows.append(((now - began) / 60.0, rss))
+            status = dict(probe.statuses[-1])
             print(f'{(now - began) / 60.0:6.1f}  ' + '  '.join(f'{rss[n]:24.1f}' for n in names)
-                  + '  ' + '  '.join(f'{share[n]:24.1f}' for n in names), flush=True)
+                  + '  ' + '  '.join(f'{share[n]:24.1f}' for n in names)
+                  + f'  {status["steps"] - last_status["steps"]:6d}  '
+                  + f'{status["skipped_deadlines"] - last_status["skipped_deadlines"]:6d}',
+                  flush=True)
+            last_status = status
             last_cpu, last_row = cpu, now
         time.sleep(1.0)
         end_rss = {name: rss_mb(pid) for name, pid in pids.items()}
