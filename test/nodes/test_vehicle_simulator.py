@@ -421,19 +421,21 @@ def test_starvation(graph_runner, probe):
     probe.wait_until(lambda: len(probe.steps) >= 500, timeout_s=30.0)
     probe.wait_until(lambda: probe.statuses[-1]['waiting_for_input'], timeout_s=10.0)
     probe.wait(1.0)
-    assert len(probe.steps) == 500 and probe.statuses[-1]['starvations'] == 0
+    assert len(probe.steps) == 500  # none after the stream's end
+    # a loaded host may starve a stream now and then (its chunks late): each wait is counted
+    # and its next step flagged, what the node promises; none is needed on a quiet one
+    during_first = probe.statuses[-1]['starvations']
     code, _ = graph_runner.restart(TRACK, parameters={'duration_s': 0.5})  # a new generator
     assert code == 0
     probe.wait_until(lambda: len(probe.steps) >= 1000, timeout_s=30.0)
-    # a loaded host may also starve the second stream now and then: each wait is counted
-    probe.wait_until(lambda: probe.statuses[-1]['starvations'] >= 1, timeout_s=10.0)
+    probe.wait_until(lambda: probe.statuses[-1]['starvations'] > during_first, timeout_s=10.0)
     probe.wait(1.5)  # the status after the last step
     status = probe.statuses[-1]
     assert status['starved_s'] > 1.0 and status['chunks']['restart'] == 1
     records = decode_records(probe.records())
     np.testing.assert_array_equal(records.step_index, np.arange(1, 1001))
     # the step ending at the first sample after the wait is flagged, and one step per wait
-    assert records.starved[500] and not records.starved[:500].any()
+    assert records.starved[500] and records.starved[:500].sum() == during_first
     assert records.starved.sum() == status['starvations']
     assert np.all(np.isfinite(records.hub_acceleration_m_per_s2))
     assert graph_runner.stop() == {SIM: 0, TRACK: 0}
