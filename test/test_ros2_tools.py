@@ -165,10 +165,15 @@ BAD_SETS = [
 ]
 
 
+AT_ONCE = 3
+"""``ros2`` commands run at once: most of a command's time is its discovery wait, but six
+interpreters starting together on a loaded 2-core host took > 60 s for one of them."""
+
+
 def _at_once(calls: dict[str, Callable[[], None]]) -> None:
-    """Run independent checks, each a few ``ros2`` commands, on threads (most of a command's
-    time is its discovery wait); every failure is reported, by label."""
-    with concurrent.futures.ThreadPoolExecutor(max_workers=len(calls)) as pool:
+    """Run independent checks, each a few ``ros2`` commands, on up to :data:`AT_ONCE` threads;
+    every failure is reported, by label."""
+    with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(calls), AT_ONCE)) as pool:
         futures = {label: pool.submit(call) for label, call in calls.items()}
     failures = {label: future.exception() for label, future in futures.items()
                 if future.exception() is not None}
@@ -192,6 +197,7 @@ def test_ros2_param_set_of_a_live_parameter_takes(launched, ros2_tools):
               for name in names})
 
 
+@pytest.mark.timeout(300)  # two rounds of `ros2 param set` and `describe` on a loaded host
 def test_ros2_param_set_of_a_bad_value_is_refused_with_a_reason(launched, ros2_tools):
     def refused(name: str, text: str, reason: str) -> None:
         output = _ros2(ros2_tools, launched.env, 'param', 'set', f'/{graph.SIMULATOR_NODE}',
