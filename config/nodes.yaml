@@ -23,7 +23,9 @@ track_irregularity:
   ros__parameters:
     track_preset: ''              # '' = default_preset of track.yaml
     track_config_file: ''         # '' = the package's config/track.yaml
-    chunk_samples: 10             # samples per message (10 ms at 1 kHz)
+    chunk_samples: 50             # samples per message (50 ms at 1 kHz): each message costs
+                                  # every node a callback (~0.1-0.3 ms of CPU), so 100 a
+                                  # second were several % of a core each; the lead is 0.5 s
     unpaced_chunk_samples: 100    # ... at rate_scale 0: a lock-step run at 10-sample chunks
                                   # is bound by the messages at ~15x real time, at 100 ~30x
     rate_scale: 1.0               # at most this x real time; 0 = as fast as the consumers take

@@ -58,6 +58,7 @@ class StepPublishers:
         self.typed_topics: list[str] = []      # resolved, for the recorders' progress
         # per wheel: hub acceleration subscribed, contact force subscribed
         self._typed_subscribed: list[tuple[bool, bool]] = []
+        self._any_typed_subscribed = False
         for wheel in WHEEL_NAMES if values['publish_per_wheel'] else ():
             accel, force = AccelStamped(), WrenchStamped()
             accel.header.frame_id = force.header.frame_id = wheel
@@ -80,7 +81,7 @@ class StepPublishers:
             self._record[:] = record  # the message's data buffer
             self.step_publisher.publish(self._step_message.serialized())
         self._stamp.sec, self._stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        if any(accel or force for accel, force in self._typed_subscribed):
+        if self._any_typed_subscribed:
             self._publish_typed(step)
         if self._clock_publisher is not None:
             self._clock_publisher.publish(self._clock_message)
@@ -102,6 +103,7 @@ class StepPublishers:
         self._typed_subscribed = [
             (accel_pub.get_subscription_count() > 0, force_pub.get_subscription_count() > 0)
             for accel_pub, _, force_pub, _ in self._wheel_publishers]
+        self._any_typed_subscribed = any(map(any, self._typed_subscribed))
 
     def _publish_typed(self, step: FollowedStep) -> None:
         accel = step.result.hub_acceleration_m_per_s2.tolist()

@@ -33,7 +33,8 @@ from railvib_ros.nodes.readiness import ReadinessGate, ReadinessReporter
 from railvib_ros.nodes.specs import live_specs_of, SIMULATOR_SPECS
 from railvib_ros.nodes.step_outputs import StepPublishers
 from railvib_ros.protocol import graph
-from railvib_ros.protocol.flow import REPEAT_S, REPORT_PERIOD_S, simulator_report
+from railvib_ros.protocol.flow import (
+    REALTIME_REPORT_PERIOD_S, REPEAT_S, REPORT_PERIOD_S, simulator_report)
 from railvib_ros.protocol.health import simulator_health
 from railvib_ros.protocol.stream import Verdict
 from railvib_ros.runtime.simulator import build_runtime, load_model
@@ -100,8 +101,8 @@ class VehicleSimulatorNode(Node):
         self._progress_publisher = self.create_publisher(String, graph.PROGRESS_TOPIC, 10)
         self._reported: tuple[str, int] | None = None
         self._reported_at_s = 0.0
-        self.create_timer(REPORT_PERIOD_S, quiet_at_shutdown(self, self._report_progress),
-                          clock=steady)
+        self.create_timer(REPORT_PERIOD_S if lockstep else REALTIME_REPORT_PERIOD_S,
+                          quiet_at_shutdown(self, self._report_progress), clock=steady)
         ReadinessReporter(self)
         self._gate = ReadinessGate(self, self._outputs.record_publishers, values['wait_for_nodes'])
         self._thread = threading.Thread(target=run_until_shutdown, args=(self, self.runtime.run),

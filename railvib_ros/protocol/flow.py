@@ -1,7 +1,8 @@
 """Flow control of the graph: consumers report how far they are, producers keep a bounded lead.
 
 Every consumer publishes a progress report (JSON in std_msgs/String on the absolute topic
-``/railvib/progress``, :data:`railvib_ros.protocol.graph.PROGRESS_TOPIC`, ~100 times a second):
+``/railvib/progress``, :data:`railvib_ros.protocol.graph.PROGRESS_TOPIC`, ~100 times a second,
+a real-time simulator 10 times):
 
 - a simulator: the stream it steps on and the index of the last stream sample it has taken,
   ``{"node": "/car1/vehicle_simulator", "stream": "<id>", "consumed": 1234}``;
@@ -24,13 +25,17 @@ import json
 import threading
 from dataclasses import dataclass, field
 
-__all__ = ['FRESH_S', 'OUTPUT_WINDOW_STEPS', 'ProgressBook', 'recorder_report', 'REPEAT_S',
-           'REPORT_PERIOD_S', 'simulator_report']
+__all__ = ['FRESH_S', 'OUTPUT_WINDOW_STEPS', 'ProgressBook', 'REALTIME_REPORT_PERIOD_S',
+           'recorder_report', 'REPEAT_S', 'REPORT_PERIOD_S', 'simulator_report']
 
 FRESH_S = 2.0
 """A consumer's report counts this long (s, steady clock) after it arrived."""
 REPORT_PERIOD_S = 0.01
 """Consumers look at their progress this often (s) and report it when it moved."""
+REALTIME_REPORT_PERIOD_S = 0.1
+"""... a real-time simulator this often (s): its generator streams ``lead_s`` (0.5 s) ahead,
+far more than the lag of a report, and a report costs the executor's timer dispatch (~0.3 ms
+of CPU: 100 a second were 3 % of a core)."""
 REPEAT_S = 0.5
 """... and at least this often (s), so that their reports stay fresh while they wait."""
 OUTPUT_WINDOW_STEPS = 2000

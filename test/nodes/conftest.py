@@ -24,10 +24,11 @@ from railvib_ros.model.outputs import RunResult
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import wheel_inputs_from_samples
 from railvib_ros.nodes.common import STREAM_QOS
+from railvib_ros.nodes.parameters import node_defaults
 from railvib_ros.track.presets import load_track_config
 from railvib_ros.track.synthesis import RailProfileSynthesizer
 
-CHUNK_SAMPLES = 10  # config/nodes.yaml track_irregularity.chunk_samples
+CHUNK_SAMPLES = node_defaults(graph.TRACK_NODE)['chunk_samples']  # config/nodes.yaml
 
 
 class Probe:

@@ -19,10 +19,12 @@ from railvib_ros.protocol import graph
 from railvib_ros.analysis.bag import read_step_records
 from railvib_ros.cli import analyze, bag_repair
 from railvib_ros.harness.graph_runner import CLIENT_NODE, GraphRunner, wait_until
+from railvib_ros.nodes.parameters import node_defaults
 
 SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE
 START_RUNS = 10  # per start order
-STREAM_S, RATE_HZ, CHUNK = 0.3, 1000, 10  # the default preset's rate, nodes.yaml's chunk
+STREAM_S, RATE_HZ = 0.3, 1000  # the default preset's rate
+CHUNK = node_defaults(TRACK)['chunk_samples']  # config/nodes.yaml
 STEPS = int(STREAM_S * RATE_HZ)  # every sample a step: the stream's end is flushed
 
 
@@ -54,7 +56,7 @@ def test_started_at_once_in_any_order_the_bag_starts_at_step_1_and_sample_0(
         for name in order:  # no wait between the starts
             runner.start(name, parameters=parameters[name])
         wait_until(lambda: recorded_counts(bag).get(graph.STEP_TOPIC, 0) >= STEPS
-                   and recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= 30,
+                   and recorded_counts(bag).get(graph.IRREGULARITY_TOPIC, 0) >= STEPS // CHUNK,
                    timeout_s=60.0)
         assert runner.stop() == {RECORDER: 0, SIM: 0, TRACK: 0}
     records = read_step_records(bag)

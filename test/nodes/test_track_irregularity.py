@@ -107,7 +107,7 @@ def _other_graph(tmp_path: Path, label: str) -> Iterator[tuple[GraphRunner, Stre
 
 
 def test_stream_is_the_synthesizers_stream(graph_runner, probe):
-    # seed, start and defect overrides; 0.505 s at 1 kHz = 505 samples: 50 full chunks and
+    # seed, start and defect overrides; 0.505 s at 1 kHz = 505 samples: full chunks and
     # one of 5; a 2 mm cosine dip on the left rail 5 m in
     start_m = 120.0
     dip = IsolatedDip(position_m=125.0, depth_m=0.002, length_m=0.5, rail='left')
@@ -127,7 +127,7 @@ def test_stream_is_the_synthesizers_stream(graph_runner, probe):
         end = ';end=1' if count == len(chunks) else ''
         assert labels == [stream_label + end, SAMPLE_FIELDS_LABEL]
         assert sizes == [data.size // 4, 4] and data.size % 4 == 0
-    assert [sizes[0] for _, sizes, _, _ in chunks] == [CHUNK] * 50 + [5]
+    assert [sizes[0] for _, sizes, _, _ in chunks] == [CHUNK] * (505 // CHUNK) + [505 % CHUNK]
     samples = reader.samples()
     assert samples.shape == (505, 4)  # exactly duration x rate samples
     np.testing.assert_array_equal(samples[:, 0], np.arange(505))

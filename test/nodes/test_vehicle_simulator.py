@@ -477,7 +477,8 @@ def test_realtime_outputs_at_1khz_recorded_to_a_bag(graph_runner, probe, tmp_pat
                 stamp = reader.deserialize(raw, connection.msgtype).header.stamp
                 stamps[connection.topic].append(stamp.sec * 10 ** 9 + stamp.nanosec)
     steps = counts[graph.STEP_TOPIC]
-    assert counts[graph.IRREGULARITY_TOPIC] == 300  # 3 s of 10-sample chunks
+    # 3 s of chunks of config/nodes.yaml's size
+    assert counts[graph.IRREGULARITY_TOPIC] == 3000 // node_defaults(TRACK)['chunk_samples']
     assert steps == 3000  # the 3 s of stream, its end flushed; then the model waits for more
     for topic in graph.TYPED_TOPICS:
         # every step from the first; SIGINT may cut the last step's publications short
