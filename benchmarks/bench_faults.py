@@ -41,7 +41,6 @@ import argparse
 import itertools
 import json
 import os
-import re
 import signal
 import tempfile
 import time
@@ -49,6 +48,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench_graph import FINAL_STATUS
 from rosbags.highlevel import AnyReader
 
 from railvib_ros.protocol import graph
@@ -62,7 +62,6 @@ SIM, TRACK, RECORDER = graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NO
 SECOND_GENERATOR, KS3_TOGGLED = 'second generator', 'Ks3 toggled'
 CASES = ('none', TRACK, SIM, RECORDER, SECOND_GENERATOR, KS3_TOGGLED)
 KILLED = (TRACK, SIM, RECORDER)
-FINAL_STATUS = re.compile(r'final status: (\{.*\})')
 TOGGLE_PERIOD_S, TOGGLES = 0.1, 30
 TOGGLE_KS3_N_PER_M = (1.0e7, 1.0e10)
 """Ks3 toggled: set alternately to the ends of the physical preset's range every 0.1 s, 30
