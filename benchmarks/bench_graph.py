@@ -25,8 +25,11 @@ Measured per case: step rate (step-index span / receive-time span of the fed ste
 the simulator's counters from its final status (logged at exit), CPU % of each process from
 ``/proc/<pid>/stat`` (utime + stime, sampled every 50 ms, interpolated at the bag's first and
 last step), the whole machine's busy % over the same window (``/proc/stat``; what is not ours
-is other jobs), bag messages per topic against the steps, and the largest backlog (stream
-samples received by the recorder minus steps done). Results: docs/benchmarks.md.
+is other jobs), bag messages per topic against the steps, the largest backlog (stream
+samples received by the recorder minus steps done), and the host's own wake lateness: p99 of a
+plain process beside the graph sleeping to deadlines at the simulator's wake period (1 ms with a
+per-step subscriber, else ``tick_steps``), the floor of the simulator's lateness. Results:
+docs/benchmarks.md.
 
 Usage: ``.venv/bin/python benchmarks/bench_graph.py [--seconds 60] [--cases rt,rt-typed,ls5]
 [--keep DIR]``.
@@ -123,6 +126,53 @@ class CpuSampler:
         return pct, machine
 
 
+HOST_SLEEPER = """
+import signal, sys, time
+period_s, until_s = float(sys.argv[1]), time.monotonic() + float(sys.argv[2])
+wakes = []
+signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+try:
+    deadline = time.monotonic()
+    while deadline < until_s:  # a benchmark that failed leaves no sleeper behind
+        deadline += period_s
+        remaining = deadline - time.monotonic()
+        if remaining > 0:
+            time.sleep(remaining)
+        wakes.append((time.time(), time.monotonic() - deadline))
+finally:
+    print('\\n'.join(f'{wall!r} {late!r}' for wall, late in wakes), flush=True)
+"""
+"""A plain process sleeping to absolute deadlines (no ROS, no work): the host's own wake
+lateness beside the graph, the floor of the simulator's."""
+
+
+@dataclass(kw_only=True)
+class HostReference:
+    """:data:`HOST_SLEEPER` run beside a case at the simulator's wake period."""
+
+    period_s: float
+    longest_s: float
+
+    def start(self) -> None:
+        """Start the sleeper process."""
+        import subprocess
+        import sys
+
+        self._process = subprocess.Popen([sys.executable, '-c', HOST_SLEEPER,
+                                          repr(self.period_s), repr(self.longest_s)],
+                                         stdout=subprocess.PIPE,
+                                         text=True)
+
+    def lateness_s(self, begin: float, end: float) -> np.ndarray:
+        """Stop the sleeper; its lateness (s) at wakes between wall times ``begin``, ``end``."""
+        self._process.terminate()
+        out, _ = self._process.communicate(timeout=10.0)
+        wakes = np.array([line.split() for line in out.splitlines() if line],
+                         dtype=float).reshape(-1, 2)
+        inside = (wakes[:, 0] >= begin) & (wakes[:, 0] <= end)
+        return wakes[inside, 1]
+
+
 @dataclass(kw_only=True)
 class Case:
     """One benchmark case: pacing, generator speed-up, track length, what is recorded."""
@@ -148,6 +198,18 @@ class Case:
     def samples(self) -> int:
         """Stream samples = steps fed with input."""
         return int(round(self.track_s * SAMPLE_RATE_HZ))
+
+    @property
+    def wake_period_s(self) -> float:
+        """How often the real-time simulator wakes: a step per wake while a per-step output
+        has a subscriber (a recorder of the typed or the step topic), else ``tick_steps``
+        (at most ``batch_steps``) of them (config/nodes.yaml)."""
+        from railvib_ros.nodes.parameters import node_defaults
+
+        defaults = node_defaults(graph.SIMULATOR_NODE)
+        if self.record_typed or self.per_step_records:
+            return 1.0 / SAMPLE_RATE_HZ
+        return min(defaults['tick_steps'], defaults['batch_steps']) / SAMPLE_RATE_HZ
 
 
 @dataclass(kw_only=True)
@@ -234,6 +296,9 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
             **full_run[graph.TRACK_NODE]})
         sampler = CpuSampler(pids={name: p.process.pid for name, p in procs.items()})
         sampler.start()
+        host = HostReference(period_s=case.wake_period_s,
+                             longest_s=case.track_s / (case.rate_scale or 1.0) * 3 + 200)
+        host.start()
         try:
             wait_until(lambda: probe.steps() > 0, CONNECT_TIMEOUT_S)
         except TimeoutError:
@@ -264,6 +329,8 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
     result.update(analyse_bag(read_bag(bag), case, result['final_status']))
     begin, end = result.pop('window')
     result['cpu_pct'], result['machine_busy_pct'] = sampler.cpu_pct(begin, end)
+    host_lateness_s = host.lateness_s(begin, end)
+    result['host_lateness_p99_s'] = float(np.percentile(host_lateness_s, 99))
     return result
 
 
@@ -346,6 +413,7 @@ def format_row(result: dict[str, Any], case: Case) -> list[str]:
         str(status.get('dropped_samples', '?')),
         f'{status.get("lateness_p50_s", float("nan")) * 1e6:.0f}',
         f'{status.get("lateness_p99_s", float("nan")) * 1e3:.1f}',
+        f'{result["host_lateness_p99_s"] * 1e3:.1f}',
         f'{result["max_receive_gap_ms"]:.0f}',
         f'{cpu[graph.TRACK_NODE]:.0f}/{cpu[graph.SIMULATOR_NODE]:.0f}/'
         f'{cpu[graph.RECORDER_NODE]:.0f}',
@@ -362,8 +430,8 @@ def format_row(result: dict[str, Any], case: Case) -> list[str]:
 
 
 HEADER = ['case', 'steps/s', 'x RT', 'overruns', 'skipped', 'starv n/s/in-bag', 'dropped',
-          'late p50 us', 'late p99 ms', 'max gap ms', 'CPU% trk/sim/rec', 'sim CPU us/step',
-          'machine %',
+          'late p50 us', 'late p99 ms', 'host p99 ms', 'max gap ms', 'CPU% trk/sim/rec',
+          'sim CPU us/step', 'machine %',
           'steps bag/sim/stream', 'chunks bag/sent', 'typed lost max/sum', 'max backlog', 'exit']
 
 

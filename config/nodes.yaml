@@ -80,4 +80,7 @@ vehicle_simulator:
                                   # subscribers to match the outputs
     lockstep_batch_steps: 100     # lock-step: steps mapped at once (a live change applies
                                   # between two such batches)
+    tick_steps: 50                # realtime: steps per wake (at most batch_steps) while no
+                                  # per-step output (step, per-wheel topics, /clock) has a
+                                  # subscriber; 1 while one has
     stiffness_ramp_s: 0.5         # live Ks3/Cs3 changes spread over this time (s; 0 = at once)

@@ -89,6 +89,9 @@ SIMULATOR_SPECS = (
                   'match the outputs before step 1', low=0.0, high=60.0),
     ParameterSpec('lockstep_batch_steps', int, 'lock-step: steps mapped to the wheels at once '
                   '(a live Ks3 change applies between two such batches)', low=1, high=10000),
+    ParameterSpec('tick_steps', int, 'realtime: steps taken per wake (at most batch_steps) '
+                  'while no per-step output (step topic, per-wheel topics, /clock) has a '
+                  'subscriber; 1 while one has', low=1, high=1000),
     ParameterSpec(graph.RAMP_PARAMETER, float, 'a live Ks3/Cs3 change is spread over this time '
                   '(s; 0 = at once); live', read_only=False, low=0.0, high=60.0),
 )

@@ -45,6 +45,7 @@ class StepPublishers:
         self._step_subscribed = True   # the step topic has a subscriber (_recheck_subscribers)
         self._stamp = Time()           # every stamped message holds this one Time
         self._clock_message = ClockMessage(clock=self._stamp)
+        self._clock_published = False  # a step's time went out: repeat_clock may repeat it
         self._clock_publisher = (node.create_publisher(ClockMessage, graph.CLOCK_TOPIC,
                                                        CLOCK_QOS)
                                  if values['publish_clock'] else None)
@@ -74,6 +75,13 @@ class StepPublishers:
         self.output_publishers = self.record_publishers + [
             publisher for publishers in self._wheel_publishers for publisher in publishers[::2]]
 
+    @property
+    def per_step_subscribed(self) -> bool:
+        """A per-step output (the step topic, a per-wheel topic, /clock) has a subscriber (as
+        last looked at)."""
+        return (self._step_subscribed or self._any_typed_subscribed
+                or self._clock_publisher is not None)
+
     def publish_step(self, step: FollowedStep, record: np.ndarray, stamp_ns: int) -> None:
         if step.step_index % TYPED_RECHECK_STEPS == 1:
             self._recheck_subscribers()
@@ -84,6 +92,12 @@ class StepPublishers:
         if self._any_typed_subscribed:
             self._publish_typed(step)
         if self._clock_publisher is not None:
+            self._clock_publisher.publish(self._clock_message)
+            self._clock_published = True
+
+    def repeat_clock(self) -> None:
+        """Publish the last /clock time again (after a step's, from the stepping thread)."""
+        if self._clock_published:
             self._clock_publisher.publish(self._clock_message)
 
     def publish_batch(self, records: np.ndarray) -> None:

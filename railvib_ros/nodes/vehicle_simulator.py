@@ -125,6 +125,15 @@ class VehicleSimulatorNode(Node):
                    >= self.count_subscribers(publisher.topic_name)
                    for publisher in self._outputs.output_publishers)
 
+    def per_step_subscribed(self) -> bool:
+        return self._outputs.per_step_subscribed
+
+    def waiting(self) -> None:
+        try:
+            self._outputs.repeat_clock()
+        except RuntimeError as error:  # rcl's RCLError
+            self._refused.add(error, 'a repeated /clock')
+
     def ros_now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 

@@ -1,6 +1,7 @@
 """The real-time schedule of the simulator's stepping loop (no ROS; the clock is injected).
 
-Steps are due on absolute deadlines ``step_s`` apart, so lateness does not accumulate. A late
+Steps are due on absolute deadlines ``step_s`` apart, so lateness does not accumulate; a wake
+may take several steps at once (a *tick*: its deadline is that of its last step). A late
 loop catches up, but no faster than ``max_catch_up_rate`` x real time (a burst as fast as the
 loop goes overruns the queue of a depth-10 subscriber); an episode of being more than one step
 late is one overrun. A loop more than ``max_catch_up_s`` late skips the missed deadlines
@@ -48,12 +49,13 @@ class RealTimeSchedule:
         self._deadline = self._stepped_at = now()
         self._late = False
 
-    def wait_for_next(self) -> bool:
-        """Sleep until the next step is due (or may be taken, when catching up); return True
-        if deadlines were skipped (model time has fallen behind the wall clock)."""
+    def wait_for_next(self, steps: int = 1) -> bool:
+        """Sleep until the next ``steps`` steps are due (or may be taken, when catching up);
+        return True if deadlines were skipped (model time has fallen behind the wall clock)."""
         counters = self.counters
-        self._deadline += self._step_s
-        remaining = max(self._deadline, self._stepped_at + self._min_interval_s) - self._now()
+        self._deadline += steps * self._step_s
+        remaining = max(self._deadline,
+                        self._stepped_at + steps * self._min_interval_s) - self._now()
         if remaining > 0:
             self._sleep(remaining)
         lateness = self._now() - self._deadline
@@ -69,9 +71,11 @@ class RealTimeSchedule:
         self._deadline += skipped * self._step_s
         return True
 
-    def stepped(self) -> None:
-        """The step was taken now (catching up is paced from here)."""
+    def stepped(self, short_steps: int = 0) -> None:
+        """The steps were taken now (catching up is paced from here); ``short_steps`` of those
+        waited for were not (the input ran short): they are due again at once."""
         self._stepped_at = self._now()
+        self._deadline -= short_steps * self._step_s
 
     def restart(self) -> None:
         """Input is back after a wait: the schedule starts again from now."""

@@ -14,7 +14,10 @@ up meanwhile), then at most ``match_timeout_s`` for any other discovered subscri
 
 - ``realtime``: model time locked to the wall clock (:class:`~railvib_ros.runtime.pacing.\
 RealTimeSchedule`); without input the model waits (a starvation, counted) and the schedule
-  restarts when input is back: no step on invented rail;
+  restarts when input is back: no step on invented rail. While no per-step output has a
+  subscriber (the records go out in batches) the loop wakes once per ``tick_steps`` steps
+  (at most ``batch_steps``) and takes them at once (the model's batch path, several times
+  cheaper per step); with one, once per step;
 - ``lockstep``: one step per input sample, up to ``lockstep_batch_steps`` at a time, held
   while a recorder of the records is more than OUTPUT_WINDOW_STEPS behind
   (:mod:`railvib_ros.protocol.flow`).
@@ -69,6 +72,7 @@ class PacingSettings:
     stamps_on_ros_clock: bool
     match_timeout_s: float       # longest wait for discovered subscribers before step 1
     lockstep_batch_steps: int    # lock-step maps up to this many steps' samples at once
+    tick_steps: int              # real time: steps per wake while no per-step subscriber
 
 
 @dataclass
@@ -92,11 +96,18 @@ class SimulatorPorts(Protocol):
     def outputs_matched(self) -> bool:
         """Every subscription the graph knows of is matched to the outputs."""
 
+    def per_step_subscribed(self) -> bool:
+        """An output published per step (not in batches) has a subscriber."""
+
     def publish_step(self, step: FollowedStep, record: np.ndarray, stamp_ns: int) -> None:
         """Publish one step: its record and its stamped outputs."""
 
     def publish_batch(self, records: np.ndarray) -> None:
         """Publish ``(n, FIELD_COUNT)`` records on the step-batch topic."""
+
+    def waiting(self) -> None:
+        """The loop waits for input (called every 0.1 s of it): /clock repeats its last time
+        (best effort may have lost it, and a node on sim time would stay behind)."""
 
     def ros_now_ns(self) -> int:
         """The node's ROS clock (ns)."""
@@ -151,6 +162,8 @@ class SimulatorRuntime:
         self._wait_for_progress = wait_for_progress
         self._record = np.empty(FIELD_COUNT)
         self._batch = np.empty((max(pacing.batch_steps, 1), FIELD_COUNT))
+        # a wake's steps: no more than a batch, so the batches still go out batch_steps apart
+        self._tick_steps = min(pacing.tick_steps, pacing.batch_steps or pacing.tick_steps)
         self._batched = 0
         # stamp = step index x step + offset; the offset is set when the schedule (re)starts
         self._stamp_offset_ns = 0
@@ -240,15 +253,20 @@ class SimulatorRuntime:
             self._wait_for_recorders()
             self._flush_batch_before_waiting()
             steps_samples = inputs.take(wait=True, max_steps=self.pacing.lockstep_batch_steps)
+            if steps_samples is None:
+                self._ports.waiting()
             starved = False
         else:
-            if self.schedule.wait_for_next():  # deadlines skipped: the stamps may jump
+            tick = 1 if self._ports.per_step_subscribed() else self._tick_steps
+            if self.schedule.wait_for_next(tick):  # deadlines skipped: the stamps may jump
                 self._anchor_stamps = self.pacing.stamps_on_ros_clock
-            steps_samples = inputs.take(wait=False)
+            steps_samples = inputs.take(wait=False, max_steps=tick)
             starved = steps_samples is None
             if starved:
                 steps_samples = self._wait_for_input()
-            self.schedule.stepped()
+                self.schedule.stepped()
+            else:  # a short take (a segment's end, input running out) is due again at once
+                self.schedule.stepped(short_steps=tick - len(steps_samples))
         if steps_samples is not None:
             self.step(steps_samples, starved=starved)
 
@@ -261,6 +279,8 @@ class SimulatorRuntime:
         steps_samples = None
         while steps_samples is None and not self.stop.is_set():
             steps_samples = self.inputs.take(wait=True)
+            if steps_samples is None:
+                self._ports.waiting()
         if steps_samples is not None:
             counters.starvations += 1
             counters.starved_s += self._clock_s() - counters.waiting_since_s
@@ -440,7 +460,7 @@ def build_runtime(values: Mapping[str, Any], params: VehicleParameters,
         max_catch_up_rate=values['max_catch_up_rate'], batch_steps=values['batch_steps'],
         stamps_on_ros_clock=values['stamp_source'] == 'ros_clock',
         match_timeout_s=values['match_timeout_s'],
-        lockstep_batch_steps=values['lockstep_batch_steps'])
+        lockstep_batch_steps=values['lockstep_batch_steps'], tick_steps=values['tick_steps'])
     runtime = SimulatorRuntime(follower=follower, inputs=inputs, pacing=pacing, **ports)
     runtime.ramp_s = values['stiffness_ramp_s']
     return runtime

@@ -75,9 +75,13 @@ def test_clock_carries_the_step_times(graph_runner, probe, stamp_source):
     np.testing.assert_array_equal(step_ns, STEP_NS * np.arange(1, LAST + 1))  # 1 ms apart
     # /clock n is the end time of step n. Best effort: a message may be lost (bursts of them on
     # a loaded host), so compare the received ones with the records of the same step, and
-    # require most of them
+    # require most of them; the last is repeated while the model waits for input (so a lost
+    # one is made good)
     clock = deep.times()
-    assert len(clock) >= 0.5 * LAST and np.all(np.diff(clock) > 0)
+    assert np.all(np.diff(clock) >= 0)
+    assert np.count_nonzero(clock == clock.max()) >= 2
+    clock = np.unique(clock)
+    assert len(clock) >= 0.5 * LAST
     # ros_clock: the times are shifted by the wall time at step 0 (the last step's is received
     # below); simulation: by nothing
     offset = clock.max() - LAST * STEP_NS if stamp_source == 'ros_clock' else 0
@@ -90,7 +94,7 @@ def test_clock_carries_the_step_times(graph_runner, probe, stamp_source):
     np.testing.assert_array_equal(clock, step_ns[index - 1])
     # a TimeSource-QoS reader (depth 1) gets the clock too: a subset, in order
     times = time_source.times() - offset
-    assert len(times) > 0 and np.all(np.diff(times) > 0) and np.all(np.isin(times, step_ns))
+    assert len(times) > 0 and np.all(np.diff(times) >= 0) and np.all(np.isin(times, step_ns))
     assert graph_runner.stop() == {TRACK: 0, SIM: 0}
     _no_tracebacks(graph_runner)
 

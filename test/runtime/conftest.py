@@ -37,12 +37,17 @@ class RecordingPorts:
     batches: list[np.ndarray] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     ros_clock_offset_ns: int = 0
+    per_step_readers: bool = True   # a subscriber of a per-step output (else: ticks)
+    waits: int = 0                  # waiting() calls: 0.1 s each of waiting for input
 
     def missing_peers(self) -> list[str]:
         return []
 
     def outputs_matched(self) -> bool:
         return True
+
+    def per_step_subscribed(self) -> bool:
+        return self.per_step_readers
 
     def publish_step(self, step: FollowedStep, record: np.ndarray, stamp_ns: int) -> None:
         self.steps.append(step)
@@ -51,6 +56,9 @@ class RecordingPorts:
 
     def publish_batch(self, records: np.ndarray) -> None:
         self.batches.append(records.copy())
+
+    def waiting(self) -> None:
+        self.waits += 1
 
     def ros_now_ns(self) -> int:
         return self.ros_clock_offset_ns + int(self.clock() * 1e9)

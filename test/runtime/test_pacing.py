@@ -90,3 +90,25 @@ def test_a_restart_begins_the_schedule_from_now():
     taken = _run(clock, schedule, 10, step_cost_s=0.0)
     np.testing.assert_allclose(taken - taken[0], STEP_S * np.arange(10), atol=1e-12)
     assert schedule.counters.overruns == 0
+
+
+def test_a_tick_of_several_steps_is_due_at_its_last_steps_deadline():
+    clock = FakeClock()
+    schedule = _schedule(clock)
+    woken = []
+    for _ in range(100):
+        schedule.wait_for_next(10)
+        woken.append(clock.now())
+        schedule.stepped()
+    np.testing.assert_allclose(np.diff(woken), 10 * STEP_S, atol=1e-12)
+    assert woken[-1] == pytest.approx(1.0)      # 1000 steps in 1 s of the clock
+    assert max(schedule.counters.lateness_s) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_steps_a_tick_did_not_take_are_due_again_at_once():
+    clock = FakeClock()
+    schedule = _schedule(clock)
+    schedule.wait_for_next(10)
+    schedule.stepped(short_steps=4)             # only 6 steps' input was there
+    schedule.wait_for_next(10)
+    assert clock.now() == pytest.approx(16 * STEP_S)   # the 16th step's deadline

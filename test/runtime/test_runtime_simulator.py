@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from railvib_ros.errors import ParameterRangeError
+from railvib_ros.nodes.parameters import node_defaults
 from railvib_ros.protocol.flow import OUTPUT_WINDOW_STEPS, ProgressBook, recorder_report
+from railvib_ros.protocol.graph import SIMULATOR_NODE
 from railvib_ros.protocol.step_record import decode_records, STEP_FIELDS
 from railvib_ros.runtime.simulator import build_runtime, load_model
 
@@ -105,6 +107,33 @@ def test_lockstep_and_real_time_give_the_same_records(runtime_factory, chunk_mes
     scale = np.maximum(np.abs(realtime[:steps]).max(axis=0), 1.0)
     np.testing.assert_allclose(lockstep[:steps] / scale, realtime[:steps] / scale, rtol=0,
                                atol=1e-9)
+
+
+def test_without_a_per_step_reader_a_wake_takes_a_tick_of_steps_and_the_same_records(
+        runtime_factory, chunk_messages, feed):
+    tick = node_defaults(SIMULATOR_NODE)['tick_steps']
+    assert tick > 1
+    messages = chunk_messages(4, chunk_samples=5 * tick)
+    runs = []
+    for readers in (True, False):
+        runtime, ports, clock = runtime_factory(stamp_source='simulation')
+        ports.per_step_readers = readers
+        runtime.run_id = 7
+        start_s = clock()
+        feed(runtime, messages)
+        runs.append((np.array(ports.records), ports.stamps_ns, np.vstack(ports.batches),
+                     len(runtime.schedule.counters.lateness_s), clock() - start_s))
+    (per_step, stamps, batches, wakes, took_s), (ticked, tick_stamps, tick_batches,
+                                                 tick_wakes, tick_took_s) = runs
+    assert len(ticked) == len(per_step) >= 400
+    samples = 4 * 5 * tick
+    assert wakes == samples and tick_wakes == samples / tick   # a wake per sample's step
+    assert tick_took_s == pytest.approx(took_s, rel=1e-9)   # still locked to the clock
+    assert tick_stamps == stamps
+    # the batch path of the model: to 1e-9 of each field's peak (or of 1 m/s², 1 N)
+    scale = np.maximum(np.abs(per_step).max(axis=0), 1.0)
+    np.testing.assert_allclose(ticked / scale, per_step / scale, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(tick_batches, ticked[:len(tick_batches)])
 
 
 def test_records_go_out_in_batches_and_a_partial_one_before_a_wait(
