@@ -97,7 +97,7 @@ class StepPublishers:
 
     def repeat_clock(self) -> None:
         """Publish the last /clock time again (after a step's, from the stepping thread)."""
-        if self._clock_published:
+        if self._clock_publisher is not None and self._clock_published:
             self._clock_publisher.publish(self._clock_message)
 
     def publish_batch(self, records: np.ndarray) -> None:

@@ -262,7 +262,7 @@ class SimulatorRuntime:
                 self._anchor_stamps = self.pacing.stamps_on_ros_clock
             steps_samples = inputs.take(wait=False, max_steps=tick)
             starved = steps_samples is None
-            if starved:
+            if steps_samples is None:
                 steps_samples = self._wait_for_input()
                 self.schedule.stepped()
             else:  # a short take (a segment's end, input running out) is due again at once
