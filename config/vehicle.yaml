@@ -56,8 +56,13 @@ presets:
   physical:
     gravity_m_per_s2: 9.8
     car_mass_kg: 52000.0
-    car_pitch_inertia_kg_m2: 2.31e+6
-    car_roll_inertia_kg_m2: 1.31e+6
+    car_pitch_inertia_kg_m2: 2.31e+6   # Table 1: radius of gyration 6.7 m, for bogie centres 18 m
+    # Table 1's 1.31e+6 kg·m² is a radius of gyration of 5.0 m about the car's long axis, for a
+    # body ~3 m wide and ~3.8 m tall (a uniform box: 1.4 m): a misprint. The Manchester
+    # benchmark car (Iwnicki 1999, "The Manchester Benchmarks for Rail Vehicle Simulation",
+    # Vehicle System Dynamics 31 suppl.: 32 t, Ixx 5.68e+4 kg·m²) has 1.33 m; the same radius
+    # on 52 t gives 9.2e+4 kg·m²: car roll at 1.13 Hz (ζ 6.7 %), not 0.30 Hz (model-info).
+    car_roll_inertia_kg_m2: 9.2e+4
     bogie_mass_kg: 1600.0
     bogie_pitch_inertia_kg_m2: 3120.0
     bogie_roll_inertia_kg_m2: 2120.0

@@ -130,7 +130,7 @@ def smooth_rail_errors(params: VehicleParameters, settings: SimulationSettings, 
     left, right = rail.front_axle(times)
     heights = wheel_inputs_from_samples(params, speed_m_per_s * times, left, right,
                                         kernel=kernel(settings.rail_reconstruction))
-    # start in the steady state: the slowest mode (car roll, 0.3 Hz) takes minutes to settle
+    # start in the steady state: the slowest mode (car roll, 1.13 Hz, ζ 6.7 %) takes ~15 s
     displacement, velocity = steady_state_motion(simulator.matrices, rail, 0.0)
     history = simulator.history_samples
     simulator.resume(displacement=displacement, velocity=velocity,

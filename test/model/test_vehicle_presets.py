@@ -145,3 +145,18 @@ def test_the_schema_bounds_every_parameter_and_both_presets_are_inside(vehicle_c
     physical = vehicle_config.preset('physical').elastic_layer_range
     assert physical.problem(5.0e7, None) is None and physical.problem(2.0e8, None) is None
     assert physical.problem(0.99e7, None) and physical.problem(1.01e10, None)
+
+
+def test_the_physical_car_rolls_like_a_car(vehicle_config):
+    # Iwnicki 1999, "The Manchester Benchmarks for Rail Vehicle Simulation" (Vehicle System
+    # Dynamics 31 suppl.): car body 32 000 kg, Ixx 5.68e4 kg·m², a radius of gyration about the
+    # long axis of 1.33 m; a uniform box 3 m wide and 3.8 m tall has 1.4 m. Table 1's 1.31e6
+    # kg·m² on 52 t is 5.0 m (a misprint the physical preset corrects)
+    import numpy as np
+
+    physical = vehicle_config.preset('physical')
+    benchmark_radius_m = np.sqrt(5.68e4 / 32000.0)
+    radius_m = np.sqrt(physical.car_roll_inertia_kg_m2 / physical.car_mass_kg)
+    assert radius_m == pytest.approx(benchmark_radius_m, rel=0.01)
+    printed = vehicle_config.preset('paper_as_printed')
+    assert np.sqrt(printed.car_roll_inertia_kg_m2 / printed.car_mass_kg) > 3 * radius_m
