@@ -8,10 +8,9 @@ slowest simulator that reports consuming them (:mod:`railvib_ros.protocol.flow`)
 wall-clock schedule): a real-time consumer never waits, a lock-step one gets the stream as
 fast as it takes it and none is ever flooded. At ``rate_scale`` 0 the chunks have
 ``unpaced_chunk_samples`` samples (per-message costs would bound such a run).
-Streaming starts when every node of ``wait_for_nodes`` is ready
-(:mod:`railvib_ros.protocol.readiness`):
-its subscription matched with this publisher both ways, and its own outputs matched with every
-other waited-for node that subscribes to them; until then the node logs what it waits for.
+Streaming starts when every node of ``wait_for_nodes`` is ready (:mod:`railvib_ros.protocol.\
+readiness`): its subscription matched with this publisher both ways, and its own outputs matched
+with every other waited-for node that subscribes to them; until then it logs what it waits for.
 """
 from __future__ import annotations
 

@@ -136,6 +136,24 @@ def test_without_a_per_step_reader_a_wake_takes_a_tick_of_steps_and_the_same_rec
     np.testing.assert_array_equal(tick_batches, ticked[:len(tick_batches)])
 
 
+@pytest.mark.parametrize('pacing', ['realtime', 'lockstep'])
+def test_a_loop_waiting_for_input_says_so_every_take_timeout(runtime_factory, chunk_messages,
+                                                             feed, pacing):
+    # what repeats /clock in the node: called after each 0.1 s take that found no step
+    runtime, ports, _ = runtime_factory(pacing=pacing)
+    messages = chunk_messages(3)
+    feed(runtime, messages[:2])
+    assert ports.waits == 0
+    feeder = threading.Timer(0.35, runtime.put_chunk, args=messages[2])
+    feeder.start()
+    runtime.cycle()
+    feeder.join()
+    if pacing == 'lockstep':   # a cycle is one take: no step, one wait
+        assert ports.waits == 1
+    else:                      # waits until the input is back (0.35 s: 3 takes of 0.1 s)
+        assert 2 <= ports.waits <= 4 and runtime.status()['starvations'] == 1
+
+
 def test_records_go_out_in_batches_and_a_partial_one_before_a_wait(
         runtime_factory, chunk_messages, feed):
     runtime, ports, _ = runtime_factory(pacing='lockstep', batch_steps=30)
