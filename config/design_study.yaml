@@ -28,6 +28,15 @@ output_step_s: 0.001              # 1 kHz output; sub-steps = sample rate x outp
 # metrics start once the rear axle has left the profile's fade-in (never before this):
 analysis_start_s: 1.0
 confidence: 0.9                   # the seed interval (5-95 %) and the confidence level
+# Effects smaller than this fraction of the best mean are called equal, however sure: the
+# radial stiffness of a resilient wheel's rubber varies by ±10-15 % between wheels of one type
+# (a production tolerance), which moves the metrics by more than 5 % where Ks3 matters at all
+equal_within_fraction: 0.05
+# What a resilient wheel can be: its rubber compresses at most this much under the static
+# wheel load (resilient wheels of 50-200 kN/mm radial compress ~0.4-1.5 mm under ~75 kN;
+# Continental's wheel springs, continental-railway.com). The recommendations keep to the Ks3
+# this allows; the stiffest Ks3 of the grid is the rigid wheel they are compared with
+max_layer_compression_m: 1.5e-3
 # linear: all Ks3 of a point at once (fast; contact loss from the linear law); hertz: each run
 # on its own with Hertz contact (real loss of contact; ~400x slower at 10 kHz input)
 contact_model: linear

@@ -65,6 +65,8 @@ _SCHEMA: dict[str, Field] = {
     'seed_count': Field(int, in_range(1, 1000)), 'duration_s': Field(float, positive),
     'output_step_s': Field(float, positive), 'analysis_start_s': Field(float, non_negative),
     'confidence': Field(float, lambda v: None if 0 < v < 1 else 'must be in (0, 1)'),
+    'equal_within_fraction': Field(float, in_range(0.0, 1.0)),
+    'max_layer_compression_m': Field(float, positive),
     'contact_model': Field(str, one_of(*(m.value for m in ContactModel))),
     'cs3_n_s_per_m': Field(list, _grid_axis), 'speeds_m_per_s': Field(list, _grid_axis),
 }
@@ -90,6 +92,8 @@ class DesignDefinition:
     output_step_s: float
     analysis_start_s: float
     confidence: float
+    equal_within_fraction: float   # effects below this fraction of the best mean are equal
+    max_layer_compression_m: float  # the softest buildable layer's static compression
     contact_model: str
 
 

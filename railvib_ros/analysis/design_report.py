@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -14,11 +15,12 @@ import numpy as np  # noqa: E402
 from railvib_ros.analysis.design import DesignDefinition, METRICS, summarise  # noqa: E402
 from railvib_ros.analysis.figures import save_figure  # noqa: E402
 from railvib_ros.analysis.report import write_markdown  # noqa: E402
-from railvib_ros.analysis.statistics import minimising_interval  # noqa: E402
+from railvib_ros.analysis.statistics import minimising_interval, PointSummary  # noqa: E402
 from railvib_ros.model.assembly import static_equilibrium  # noqa: E402
 from railvib_ros.model.parameters import VehicleParameters  # noqa: E402
 
-__all__ = ['band_figure', 'map_figure', 'METRIC_LABELS', 'write_design_report']
+__all__ = ['band_figure', 'feasible_ks3', 'map_figure', 'METRIC_LABELS', 'pareto_figure',
+           'recommendation', 'Recommendation', 'write_design_report']
 
 METRIC_LABELS = {
     'hub_accel_rms_m_per_s2': 'hub acceleration RMS (m/s²)',
@@ -106,6 +108,99 @@ def _layer_compression_m(params: VehicleParameters, ks3_n_per_m: float) -> float
     return equilibrium.element_compression_m['elastic_layer_axle1_left']
 
 
+def feasible_ks3(params: VehicleParameters, design: DesignDefinition) -> np.ndarray:
+    """(k,) True where the grid's Ks3 is a wheel one can build: its layer compresses at most
+    ``max_layer_compression_m`` under the static load."""
+    return np.array([_layer_compression_m(params, k) <= design.max_layer_compression_m
+                     for k in design.ks3_n_per_m])
+
+
+@dataclass(frozen=True)
+class Recommendation:
+    """The feasible Ks3 that minimise the hub acceleration RMS on one excitation, track
+    support and speed (at the reference Cs3), and what they trade against the rigid wheel (the
+    grid's stiffest Ks3): relative changes of the seed means at the best feasible Ks3."""
+
+    low_ks3_n_per_m: float
+    high_ks3_n_per_m: float
+    best_ks3_n_per_m: float
+    best_cs3_n_s_per_m: float     # the Cs3 of the lowest hub RMS at the best Ks3
+    hub_rms_change: float         # e.g. -0.3: 30 % lower than on the rigid wheel
+    load_factor_change: float     # of the dynamic load factor max P/P0
+    comfort_change: float         # of the car floor a_wk (> 0: worse)
+
+
+def recommendation(rows: Sequence[dict[str, Any]], design: DesignDefinition, feasible: np.ndarray,
+                   *, excitation: str, track_support: str,
+                   speed_m_per_s: float) -> Recommendation:
+    """The :class:`Recommendation` of one excitation, track support and speed."""
+    cs3 = _reference_cs3(design)
+
+    def means(metric: str, cs3_n_s_per_m: float = cs3) -> np.ndarray:
+        return summarise(rows, metric, excitation=excitation, track_support=track_support,
+                         speed_m_per_s=speed_m_per_s, cs3_n_s_per_m=cs3_n_s_per_m,
+                         confidence=design.confidence).mean
+
+    hub = summarise(rows, 'hub_accel_rms_m_per_s2', excitation=excitation,
+                    track_support=track_support, speed_m_per_s=speed_m_per_s,
+                    cs3_n_s_per_m=cs3, confidence=design.confidence)
+    inside = PointSummary(**{name: getattr(hub, name)[feasible] for name in (
+        'ks3_n_per_m', 'values', 'mean', 'seeds_low', 'seeds_high', 'mean_low', 'mean_high')})
+    found = minimising_interval(inside, design.confidence,
+                                equal_within=design.equal_within_fraction)
+    best = int(np.flatnonzero(hub.ks3_n_per_m == found.best_ks3_n_per_m)[0])
+    cs3_best = min(design.cs3_n_s_per_m,
+                   key=lambda c: means('hub_accel_rms_m_per_s2', c)[best])
+
+    def change(metric: str) -> float:
+        values = means(metric)
+        return float(values[best] / values[-1] - 1.0)
+
+    return Recommendation(
+        low_ks3_n_per_m=found.low_ks3_n_per_m, high_ks3_n_per_m=found.high_ks3_n_per_m,
+        best_ks3_n_per_m=found.best_ks3_n_per_m, best_cs3_n_s_per_m=float(cs3_best),
+        hub_rms_change=change('hub_accel_rms_m_per_s2'),
+        load_factor_change=change('dynamic_load_factor'),
+        comfort_change=change('floor_awk_m_per_s2'))
+
+
+def pareto_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition,
+                  feasible: np.ndarray, path: Path) -> Path:
+    """Hub acceleration RMS against car floor a_wk over Ks3 (seed means, reference Cs3,
+    fastest speed), a panel per excitation, a line per track support: the feasible Ks3 filled,
+    the others open, the Pareto front of the feasible ones (none better in both) drawn."""
+    cs3, speed = _reference_cs3(design), max(design.speeds_m_per_s)
+    figure, axes = plt.subplots(1, len(design.excitations),
+                                figsize=(3.4 * len(design.excitations), 3.6), squeeze=False)
+    for axis, excitation in zip(axes[0], design.excitations):
+        for support in design.track_supports:
+            hub, comfort = (summarise(rows, metric, excitation=excitation, track_support=support,
+                                      speed_m_per_s=speed, cs3_n_s_per_m=cs3,
+                                      confidence=design.confidence).mean
+                            for metric in ('hub_accel_rms_m_per_s2', 'floor_awk_m_per_s2'))
+            front = [i for i in np.flatnonzero(feasible) if not any(
+                hub[j] <= hub[i] and comfort[j] <= comfort[i] and (hub[j], comfort[j]) != (
+                    hub[i], comfort[i]) for j in np.flatnonzero(feasible))]
+            front.sort(key=lambda i: hub[i])
+            line, = axis.plot(hub[front], comfort[front], '-', lw=1.2,
+                              label=f'{support}: front')
+            axis.plot(hub[feasible], comfort[feasible], 'o', ms=4, color=line.get_color())
+            axis.plot(hub[~feasible], comfort[~feasible], 'o', ms=4, mfc='none',
+                      color=line.get_color())
+            for index in front:
+                axis.annotate(f'{design.ks3_n_per_m[index]:.2g}', (hub[index], comfort[index]),
+                              fontsize=6, xytext=(3, 3), textcoords='offset points')
+        axis.set_title(excitation, fontsize=8)
+        axis.set_xlabel('hub acceleration RMS (m/s²)', fontsize=8)
+        axis.grid(alpha=0.3)
+    axes[0, 0].set_ylabel('car floor a_wk (m/s²)', fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    figure.suptitle(f'Trade-off over Ks3 at {speed * 3.6:.0f} km/h, Cs3 = {cs3:g} N·s/m (seed '
+                    'means; filled: buildable, open: too soft; labels: Ks3 N/m on the front)',
+                    fontsize=9)
+    return save_figure(figure, path, dpi=100)
+
+
 def _set_text(ks3: np.ndarray, kept: np.ndarray) -> str:
     """The kept Ks3 as a range when they are neighbours on the grid, else listed."""
     indices = np.flatnonzero(kept)
@@ -124,10 +219,47 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
     scatter, and the best (Ks3, Cs3) of the hub RMS."""
     cs3 = _reference_cs3(design)
     percent = f'{100 * design.confidence:.0f} %'
+    equal = f'{100 * design.equal_within_fraction:g} %'
+    feasible = feasible_ks3(params, design)
+    softest = design.ks3_n_per_m[int(np.argmax(feasible))] if feasible.any() else None
     lines = [
         '# Elastic-layer design study', '',
         f'Generated by `{command}` (railvib_ros.analysis.design); do not edit by hand. Every '
         f'run is a row of [{table.name}]({os.path.relpath(table, path.parent)}).', '',
+        '## Recommendations', '']
+    if softest is None:
+        lines += ['No Ks3 of the grid compresses less than '
+                  f'{1e3 * design.max_layer_compression_m:g} mm under the static load: none can '
+                  'be built.', '']
+    else:
+        lines += [
+            f'The Ks3 a resilient wheel can have: its rubber compresses at most '
+            f'{1e3 * design.max_layer_compression_m:g} mm under the static load, so Ks3 ≥ '
+            f'{softest:.3g} N/m on this grid. Per excitation and speed, at Cs3 = {cs3:g} N·s/m: '
+            f'the range of those Ks3 whose hub-acceleration RMS is not worse than the lowest '
+            f'of them by more than {equal} (paired seeds, {percent}, Holm-corrected), the Cs3 '
+            f'of the lowest RMS there, and at the best Ks3 the change against the rigid wheel '
+            f'(Ks3 {design.ks3_n_per_m[-1]:.3g} N/m) of the hub RMS and the dynamic load factor '
+            '(what it buys) and of the car floor a_wk (what it costs; + is worse):', '',
+            '| excitation on track | ' + ' | '.join(f'{v * 3.6:.0f} km/h'
+                                                    for v in design.speeds_m_per_s) + ' |',
+            '|---|' + '---|' * len(design.speeds_m_per_s)]
+        for excitation, support in ((e, t) for e in design.excitations
+                                    for t in design.track_supports):
+            cells = []
+            for speed in design.speeds_m_per_s:
+                found = recommendation(rows, design, feasible, excitation=excitation,
+                                       track_support=support, speed_m_per_s=speed)
+                span = (f'{found.low_ks3_n_per_m:.3g}' if found.low_ks3_n_per_m
+                        == found.high_ks3_n_per_m else
+                        f'{found.low_ks3_n_per_m:.3g}-{found.high_ks3_n_per_m:.3g}')
+                cells.append(f'Ks3 {span} N/m, Cs3 {found.best_cs3_n_s_per_m:g}: hub RMS '
+                             f'{100 * found.hub_rms_change:+.0f} %, P/P0 max '
+                             f'{100 * found.load_factor_change:+.1f} %; a_wk '
+                             f'{100 * found.comfort_change:+.1f} %')
+            lines.append(f'| {excitation} on {support} | ' + ' | '.join(cells) + ' |')
+        lines += ['', 'The trade-off over Ks3: [pareto](pareto_hub_rms_vs_floor_awk.png).', '']
+    lines += [
         '## What was run', '',
         f'- Vehicle preset `{design.vehicle_preset}`, {design.contact_model} contact, exact '
         'integration, '
@@ -145,10 +277,12 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
                                 'contact itself is not released (linear contact).'
                                 if design.contact_model == 'linear' else
                                 'Contact loss is the time the Hertz contact is open.'),
-        f'- "Not worse": a Ks3 whose paired seed differences to the best Ks3 have a {percent} '
-        'confidence interval reaching 0 (seed s is the same track under every Ks3). The '
-        'minimum is *distinguishable* when some Ks3 of the grid is worse than that, '
-        '*interior* when the best Ks3 is not at an end of the grid.',
+        f'- "Worse": a Ks3 whose paired seed differences to the best Ks3 (seed s is the same '
+        f'track under every Ks3) exceed {equal} of the best mean (a smaller effect is called '
+        f'equal) in a one-sided t-test at {100 - 100 * design.confidence:.0f} %, '
+        'Holm-corrected over the grid\'s other Ks3 (the best is picked from them). The '
+        'minimum is *distinguishable* when some Ks3 of the grid is worse, *interior* when '
+        'the best Ks3 is not at an end of the grid.',
         '- Static compression of the elastic layer under the vehicle\'s weight (a soft layer '
         'is not a wheel one can build: resilient wheels of 50-200 MN/m compress ~0.4-1.5 mm): '
         + ', '.join(f'{k:.3g} N/m → {1e3 * _layer_compression_m(params, k):.3g} mm'
@@ -168,7 +302,8 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
                 if np.all(summary.values == summary.values[0, 0]):
                     cells.append(f'{summary.values[0, 0]:.3g} everywhere: no minimum')
                     continue
-                found = minimising_interval(summary, design.confidence)
+                found = minimising_interval(summary, design.confidence,
+                                            equal_within=design.equal_within_fraction)
                 verdict = ('distinguishable' if found.distinguishable else 'within the scatter')
                 verdict += ', interior' if found.interior else ', at the grid end'
                 best = int(np.argmin(summary.mean))

@@ -4,10 +4,12 @@ Seed s is the same synthesised track under every Ks3 of a grid point, so the see
 paired. Per Ks3 (:func:`paired_summary`): the mean, the seeds' central interval (the
 ``confidence`` central fraction, e.g. 5-95 %) and the confidence interval of the mean (Student
 t). Which Ks3 minimises a metric (:func:`minimising_interval`): the Ks3 of the lowest mean, and
-every Ks3 whose mean exceeds it by no more than the scatter explains — tested on the paired
-differences: a Ks3 is worse when the confidence interval of its mean difference to the best
-lies above 0. The minimum is distinguishable from the scatter when some Ks3 of the grid is
-worse.
+every Ks3 not *worse* than it. Worse is tested on the paired differences to the best: a
+one-sided paired t-test that the mean difference exceeds ``equal_within`` × the best mean (a
+smaller effect is practically equal, whatever the scatter), at the level 1 − ``confidence``,
+Holm-corrected over the k − 1 comparisons (the best is picked from the grid, so k − 1 tests
+are made; Holm 1979, "A simple sequentially rejective multiple test procedure", Scand. J.
+Statist. 6, 65-70). The minimum is distinguishable when some Ks3 of the grid is worse.
 """
 from __future__ import annotations
 
@@ -17,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
-__all__ = ['minimising_interval', 'MinimisingInterval', 'paired_summary', 'PointSummary']
+__all__ = ['holm_rejections', 'minimising_interval', 'MinimisingInterval',
+           'paired_exceedance_p', 'paired_summary', 'PointSummary']
 
 
 @dataclass(frozen=True)
@@ -82,13 +85,48 @@ class MinimisingInterval:
     interior: bool
 
 
-def minimising_interval(summary: PointSummary, confidence: float) -> MinimisingInterval:
-    """The Ks3 that minimise the metric of ``summary``, tested on paired seed differences."""
+def paired_exceedance_p(differences: np.ndarray, margin: float) -> np.ndarray:
+    """One-sided p-values (k,) of the paired t-test that the mean of each row of
+    ``differences`` (k, seeds) exceeds ``margin`` (scipy's ``ttest_1samp(differences - margin,
+    0, axis=1, alternative='greater')``, with rows of no scatter decided exactly: 0 where they
+    exceed it, 1 where not)."""
+    excess = np.asarray(differences, dtype=float) - margin
+    count = excess.shape[1]
+    if count < 2:
+        return np.ones(excess.shape[0])
+    mean = excess.mean(axis=1)
+    spread = excess.std(axis=1, ddof=1) / math.sqrt(count)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        statistic = mean / spread
+    p = scipy.stats.t.sf(statistic, count - 1)
+    flat = spread <= 1e-12 * np.maximum(np.abs(excess).max(axis=1), 1e-300)
+    return np.where(flat, np.where(mean > 0, 0.0, 1.0), p)
+
+
+def holm_rejections(p_values: np.ndarray, alpha: float) -> np.ndarray:
+    """Which hypotheses Holm's step-down procedure rejects at family-wise level ``alpha``:
+    the sorted p_(1) ≤ … ≤ p_(m) are rejected while p_(i) ≤ alpha / (m − i + 1)."""
+    p = np.asarray(p_values, dtype=float)
+    rejected = np.zeros(p.size, dtype=bool)
+    for rank, index in enumerate(np.argsort(p, kind='stable')):
+        if not p[index] <= alpha / (p.size - rank):
+            break
+        rejected[index] = True
+    return rejected
+
+
+def minimising_interval(summary: PointSummary, confidence: float, *,
+                        equal_within: float = 0.0) -> MinimisingInterval:
+    """The Ks3 that minimise the metric of ``summary``: a Ks3 is worse than the best when its
+    paired seed differences exceed ``equal_within`` × |best mean| (see the module docstring:
+    one-sided paired t-tests at level 1 − ``confidence``, Holm-corrected)."""
     best = int(np.argmin(summary.mean))
     differences = summary.values - summary.values[best]           # (k, seeds), paired
-    low = differences.mean(axis=1) - _t_half_width(differences, confidence)
-    worse = low > 0.0
-    worse[best] = False
+    others = np.arange(summary.mean.size) != best
+    worse = np.zeros(summary.mean.size, dtype=bool)
+    worse[others] = holm_rejections(
+        paired_exceedance_p(differences[others], equal_within * abs(summary.mean[best])),
+        1.0 - confidence)
     kept = summary.ks3_n_per_m[~worse]
     return MinimisingInterval(
         best_ks3_n_per_m=float(summary.ks3_n_per_m[best]),

@@ -67,15 +67,17 @@ def _run(arguments: argparse.Namespace) -> int:
     out = arguments.output_dir
     table = write_design_table(out / 'design_table.csv', rows)
     from railvib_ros.analysis.design_report import (
-        band_figure, map_figure, write_design_report)
+        band_figure, feasible_ks3, map_figure, pareto_figure, write_design_report)
 
     figures = [band_figure(rows, design, excitation, support,
                            out / f'{excitation}_on_{support}_vs_ks3.png')
                for excitation in design.excitations for support in design.track_supports]
     figures += [map_figure(rows, design, metric, out / f'map_{metric}.png')
                 for metric in ('hub_accel_rms_m_per_s2', 'dynamic_load_factor')]
-    report = write_design_report(out / 'report.md', rows, design,
-                                 params=vehicle.preset(design.vehicle_preset),
+    params = vehicle.preset(design.vehicle_preset)
+    figures.append(pareto_figure(rows, design, feasible_ks3(params, design),
+                                 out / 'pareto_hub_rms_vs_floor_awk.png'))
+    report = write_design_report(out / 'report.md', rows, design, params=params,
                                  figures=figures, table=table,
                                  command=' '.join([PROG] + list(arguments.argv)),
                                  elapsed_s=elapsed_s)

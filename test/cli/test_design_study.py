@@ -19,6 +19,8 @@ duration_s: 6.0
 output_step_s: 0.001
 analysis_start_s: 1.0
 confidence: 0.9
+equal_within_fraction: 0.05
+max_layer_compression_m: 1.5e-3
 contact_model: linear
 ''')
     out = tmp_path / 'out'
@@ -31,10 +33,14 @@ contact_model: linear
     for section in ('fra_class_6_metro on rigid', 'fra_class_6_joint on zhai_2004'):
         assert f'## {section}' in report
     assert 'distinguishable' in report
+    # the answer first: within the buildable Ks3 (1e8 of 1e6, 1e8, 1e10: 0.75 mm), vs rigid
+    assert report.index('## Recommendations') < report.index('## What was run')
+    assert 'so Ks3 ≥ 1e+08 N/m' in report and '| fra_class_6_joint on rigid | Ks3 ' in report
     figures = sorted(p.name for p in out.glob('*.png'))
     assert figures == [f'{e}_on_{s}_vs_ks3.png' for e in ('fra_class_6_joint', 'fra_class_6_metro')
                        for s in ('rigid', 'zhai_2004')] + [
-        'map_dynamic_load_factor.png', 'map_hub_accel_rms_m_per_s2.png']
+        'map_dynamic_load_factor.png', 'map_hub_accel_rms_m_per_s2.png',
+        'pareto_hub_rms_vs_floor_awk.png']
     for name in figures:
         assert f']({name})' in report
 
