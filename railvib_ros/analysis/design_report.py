@@ -248,15 +248,15 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
                                     for t in design.track_supports):
             cells = []
             for speed in design.speeds_m_per_s:
-                found = recommendation(rows, design, feasible, excitation=excitation,
-                                       track_support=support, speed_m_per_s=speed)
-                span = (f'{found.low_ks3_n_per_m:.3g}' if found.low_ks3_n_per_m
-                        == found.high_ks3_n_per_m else
-                        f'{found.low_ks3_n_per_m:.3g}-{found.high_ks3_n_per_m:.3g}')
-                cells.append(f'Ks3 {span} N/m, Cs3 {found.best_cs3_n_s_per_m:g}: hub RMS '
-                             f'{100 * found.hub_rms_change:+.0f} %, P/P0 max '
-                             f'{100 * found.load_factor_change:+.1f} %; a_wk '
-                             f'{100 * found.comfort_change:+.1f} %')
+                advice = recommendation(rows, design, feasible, excitation=excitation,
+                                        track_support=support, speed_m_per_s=speed)
+                span = (f'{advice.low_ks3_n_per_m:.3g}' if advice.low_ks3_n_per_m
+                        == advice.high_ks3_n_per_m else
+                        f'{advice.low_ks3_n_per_m:.3g}-{advice.high_ks3_n_per_m:.3g}')
+                cells.append(f'Ks3 {span} N/m, Cs3 {advice.best_cs3_n_s_per_m:g}: hub RMS '
+                             f'{100 * advice.hub_rms_change:+.0f} %, P/P0 max '
+                             f'{100 * advice.load_factor_change:+.1f} %; a_wk '
+                             f'{100 * advice.comfort_change:+.1f} %')
             lines.append(f'| {excitation} on {support} | ' + ' | '.join(cells) + ' |')
         lines += ['', 'The trade-off over Ks3: [pareto](pareto_hub_rms_vs_floor_awk.png).', '']
     lines += [
