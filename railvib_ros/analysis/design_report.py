@@ -211,6 +211,21 @@ def _set_text(ks3: np.ndarray, kept: np.ndarray) -> str:
     return ', '.join(f'{ks3[i]:.3g}' for i in indices)
 
 
+def _advice_text(advice: Recommendation, *, rigid_ks3_n_per_m: float, equal: str) -> str:
+    """One cell of the recommendations: the Ks3 range, the Cs3, what it buys and costs."""
+    if advice.high_ks3_n_per_m == rigid_ks3_n_per_m:
+        if advice.low_ks3_n_per_m == rigid_ks3_n_per_m:
+            return f'the rigid wheel: no buildable Ks3 within {equal} of it in hub RMS'
+        return (f'any Ks3 {advice.low_ks3_n_per_m:.3g}-{rigid_ks3_n_per_m:.3g} N/m: within '
+                f'{equal} of each other and of the rigid wheel, no gain')
+    span = (f'{advice.low_ks3_n_per_m:.3g}' if advice.low_ks3_n_per_m
+            == advice.high_ks3_n_per_m else
+            f'{advice.low_ks3_n_per_m:.3g}-{advice.high_ks3_n_per_m:.3g}')
+    return (f'Ks3 {span} N/m, Cs3 {advice.best_cs3_n_s_per_m:g}: hub RMS '
+            f'{100 * advice.hub_rms_change:+.0f} %, P/P0 max '
+            f'{100 * advice.load_factor_change:+.1f} %; a_wk {100 * advice.comfort_change:+.1f} %')
+
+
 def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: DesignDefinition,
                         *, params: VehicleParameters, figures: Sequence[Path], table: Path,
                         command: str, elapsed_s: float) -> Path:
@@ -250,13 +265,8 @@ def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: Desi
             for speed in design.speeds_m_per_s:
                 advice = recommendation(rows, design, feasible, excitation=excitation,
                                         track_support=support, speed_m_per_s=speed)
-                span = (f'{advice.low_ks3_n_per_m:.3g}' if advice.low_ks3_n_per_m
-                        == advice.high_ks3_n_per_m else
-                        f'{advice.low_ks3_n_per_m:.3g}-{advice.high_ks3_n_per_m:.3g}')
-                cells.append(f'Ks3 {span} N/m, Cs3 {advice.best_cs3_n_s_per_m:g}: hub RMS '
-                             f'{100 * advice.hub_rms_change:+.0f} %, P/P0 max '
-                             f'{100 * advice.load_factor_change:+.1f} %; a_wk '
-                             f'{100 * advice.comfort_change:+.1f} %')
+                cells.append(_advice_text(advice, rigid_ks3_n_per_m=design.ks3_n_per_m[-1],
+                                          equal=equal))
             lines.append(f'| {excitation} on {support} | ' + ' | '.join(cells) + ' |')
         lines += ['', 'The trade-off over Ks3: [pareto](pareto_hub_rms_vs_floor_awk.png).', '']
     lines += [
