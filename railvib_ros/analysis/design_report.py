@@ -128,6 +128,7 @@ class Recommendation:
     hub_rms_change: float         # e.g. -0.3: 30 % lower than on the rigid wheel
     load_factor_change: float     # of the dynamic load factor max P/P0
     comfort_change: float         # of the car floor a_wk (> 0: worse)
+    comfort_m_per_s2: float       # the car floor a_wk at the best Ks3
 
 
 def recommendation(rows: Sequence[dict[str, Any]], design: DesignDefinition, feasible: np.ndarray,
@@ -161,7 +162,8 @@ def recommendation(rows: Sequence[dict[str, Any]], design: DesignDefinition, fea
         best_ks3_n_per_m=found.best_ks3_n_per_m, best_cs3_n_s_per_m=float(cs3_best),
         hub_rms_change=change('hub_accel_rms_m_per_s2'),
         load_factor_change=change('dynamic_load_factor'),
-        comfort_change=change('floor_awk_m_per_s2'))
+        comfort_change=change('floor_awk_m_per_s2'),
+        comfort_m_per_s2=float(means('floor_awk_m_per_s2')[best]))
 
 
 def pareto_figure(rows: Sequence[dict[str, Any]], design: DesignDefinition,
@@ -223,7 +225,8 @@ def _advice_text(advice: Recommendation, *, rigid_ks3_n_per_m: float, equal: str
             f'{advice.low_ks3_n_per_m:.3g}-{advice.high_ks3_n_per_m:.3g}')
     return (f'Ks3 {span} N/m, Cs3 {advice.best_cs3_n_s_per_m:g}: hub RMS '
             f'{100 * advice.hub_rms_change:+.0f} %, P/P0 max '
-            f'{100 * advice.load_factor_change:+.1f} %; a_wk {100 * advice.comfort_change:+.1f} %')
+            f'{100 * advice.load_factor_change:+.1f} %; a_wk {100 * advice.comfort_change:+.1f} % '
+            f'({advice.comfort_m_per_s2:.2g} m/s²)')
 
 
 def write_design_report(path: Path, rows: Sequence[dict[str, Any]], design: DesignDefinition,

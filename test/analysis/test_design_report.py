@@ -47,3 +47,6 @@ def test_the_recommendation_keeps_to_the_buildable_ks3_and_compares_with_the_rig
     assert found.hub_rms_change == pytest.approx(2.0 / 3.0 - 1)
     assert found.load_factor_change == pytest.approx(1.1 / 1.2 - 1)
     assert found.comfort_change == pytest.approx(0.42 / 0.4 - 1)
+    # at the reference Cs3 (the grid's middle, 2e4: factor 1.02)
+    assert found.comfort_m_per_s2 == pytest.approx(0.42 * 1.02 * np.mean(
+        np.random.default_rng(8).normal(1.0, 0.1, 8)))

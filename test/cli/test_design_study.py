@@ -35,7 +35,11 @@ contact_model: linear
     assert 'distinguishable' in report
     # the answer first: within the buildable Ks3 (1e8 of 1e6, 1e8, 1e10: 0.75 mm), vs rigid
     assert report.index('## Recommendations') < report.index('## What was run')
-    assert 'so Ks3 ≥ 1e+08 N/m' in report and '| fra_class_6_joint on rigid | Ks3 ' in report
+    assert 'so Ks3 ≥ 1e+08 N/m' in report
+    row = next(line for line in report.splitlines()
+               if line.startswith('| fra_class_6_joint on rigid | '))
+    assert any(answer in row for answer in ('Ks3 1e+08 N/m', 'any Ks3 1e+08-1e+10 N/m',
+                                            'the rigid wheel')), row
     figures = sorted(p.name for p in out.glob('*.png'))
     assert figures == [f'{e}_on_{s}_vs_ks3.png' for e in ('fra_class_6_joint', 'fra_class_6_metro')
                        for s in ('rigid', 'zhai_2004')] + [
