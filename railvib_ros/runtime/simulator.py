@@ -306,6 +306,8 @@ class SimulatorRuntime:
             steps_samples, new_segment=steps_samples[0][0].begins_segment, starved=starved)
         if steps_samples[-1][-1].ends_stream:  # the last steps on the rail continued past it
             steps += self.follower.finish_segment()
+        if steps and self._anchor_stamps:
+            self._anchor_stamps_at(steps[-1].step_index)
         for step in steps:
             self.counters.steps += 1
             self._publish(step)
@@ -333,17 +335,19 @@ class SimulatorRuntime:
                 f'before it; a longer stiffness_ramp_s (now {self.ramp_s:g} s) makes it smaller')
         self._ports.publish_step(step, record, self._stamp_ns(step.step_index))
 
+    def _anchor_stamps_at(self, step_index: int) -> None:
+        # the schedule (re)started: stamps that fell behind the node's clock by more than
+        # max_catch_up_s (at the first step: by the whole wall time) jump to it, so that the
+        # newest step taken now (the last of a tick) is stamped now; a short wait keeps them
+        # 1 ms apart. They never go back (0 with use_sim_time before any /clock: simulation
+        # time)
+        self._anchor_stamps = False
+        behind_ns = (self._ports.ros_now_ns() - step_index * self._step_ns
+                     - self._stamp_offset_ns)
+        if behind_ns > self._restamp_after_ns:
+            self._stamp_offset_ns += behind_ns
+
     def _stamp_ns(self, step_index: int) -> int:
-        if self._anchor_stamps:
-            # the schedule (re)started: stamps that fell behind the node's clock by more than
-            # max_catch_up_s (at the first step: by the whole wall time) jump to it; a short
-            # wait keeps them 1 ms apart. They never go back (0 with use_sim_time before any
-            # /clock: simulation time)
-            self._anchor_stamps = False
-            behind_ns = (self._ports.ros_now_ns() - step_index * self._step_ns
-                         - self._stamp_offset_ns)
-            if behind_ns > self._restamp_after_ns:
-                self._stamp_offset_ns += behind_ns
         stamp_ns = self._stamp_offset_ns + step_index * self._step_ns
         if self.first_stamp_ns is None:
             self.first_stamp_ns = stamp_ns

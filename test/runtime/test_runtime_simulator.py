@@ -136,6 +136,25 @@ def test_without_a_per_step_reader_a_wake_takes_a_tick_of_steps_and_the_same_rec
     np.testing.assert_array_equal(tick_batches, ticked[:len(tick_batches)])
 
 
+def test_a_tick_stamps_its_newest_step_with_the_clock_it_is_taken_at(
+        runtime_factory, chunk_messages, feed):
+    # the steps of a tick are taken at the deadline of its last: the newest is stamped with
+    # the node's clock then, the others 1 ms apart before it (not the first one now and the
+    # rest up to a tick in the future)
+    tick = node_defaults(SIMULATOR_NODE)['tick_steps']
+    runtime, ports, clock = runtime_factory()
+    ports.per_step_readers = False
+    ports.ros_clock_offset_ns = 5_000_000_000
+    runtime.put_chunk(*chunk_messages(1, chunk_samples=3 * tick)[0])
+    runtime.wait_to_start()
+    runtime.cycle()
+    # the tick's samples give their steps but the reconstruction's look-ahead (7): the newest
+    # is stamped at the wake, as a wake per step stamps its one step
+    assert len(ports.steps) == tick - 7
+    assert ports.stamps_ns[-1] == ports.ros_now_ns()
+    np.testing.assert_array_equal(np.diff(ports.stamps_ns), int(STEP_S * 1e9))
+
+
 @pytest.mark.parametrize('pacing', ['realtime', 'lockstep'])
 def test_a_loop_waiting_for_input_says_so_every_take_timeout(runtime_factory, chunk_messages,
                                                              feed, pacing):
