@@ -1,6 +1,7 @@
 """Figures and the markdown report of a design study, from its tidy table (no ROS)."""
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,8 +146,8 @@ def recommendation(rows: Sequence[dict[str, Any]], design: DesignDefinition, fea
     hub = summarise(rows, 'hub_accel_rms_m_per_s2', excitation=excitation,
                     track_support=track_support, speed_m_per_s=speed_m_per_s,
                     cs3_n_s_per_m=cs3, confidence=design.confidence)
-    inside = PointSummary(**{name: getattr(hub, name)[feasible] for name in (
-        'ks3_n_per_m', 'values', 'mean', 'seeds_low', 'seeds_high', 'mean_low', 'mean_high')})
+    inside = PointSummary(**{field.name: getattr(hub, field.name)[feasible]
+                             for field in dataclasses.fields(PointSummary)})
     found = minimising_interval(inside, design.confidence,
                                 equal_within=design.equal_within_fraction)
     best = int(np.flatnonzero(hub.ks3_n_per_m == found.best_ks3_n_per_m)[0])

@@ -87,20 +87,18 @@ class MinimisingInterval:
 
 def paired_exceedance_p(differences: np.ndarray, margin: float) -> np.ndarray:
     """One-sided p-values (k,) of the paired t-test that the mean of each row of
-    ``differences`` (k, seeds) exceeds ``margin`` (scipy's ``ttest_1samp(differences - margin,
-    0, axis=1, alternative='greater')``, with rows of no scatter decided exactly: 0 where they
-    exceed it, 1 where not)."""
+    ``differences`` (k, seeds) exceeds ``margin``: scipy's ``ttest_1samp``, with rows of no
+    scatter (where the t statistic is undefined) decided exactly: 0 where they exceed it, 1
+    where not."""
     excess = np.asarray(differences, dtype=float) - margin
-    count = excess.shape[1]
-    if count < 2:
+    if excess.shape[1] < 2:
         return np.ones(excess.shape[0])
-    mean = excess.mean(axis=1)
-    spread = excess.std(axis=1, ddof=1) / math.sqrt(count)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        statistic = mean / spread
-    p = scipy.stats.t.sf(statistic, count - 1)
-    flat = spread <= 1e-12 * np.maximum(np.abs(excess).max(axis=1), 1e-300)
-    return np.where(flat, np.where(mean > 0, 0.0, 1.0), p)
+    flat = np.ptp(excess, axis=1) <= 1e-12 * np.maximum(np.abs(excess).max(axis=1), 1e-300)
+    p = np.where(excess.mean(axis=1) > 0, 0.0, 1.0)
+    if not flat.all():
+        p[~flat] = scipy.stats.ttest_1samp(excess[~flat], 0.0, axis=1,
+                                           alternative='greater').pvalue
+    return p
 
 
 def holm_rejections(p_values: np.ndarray, alpha: float) -> np.ndarray:
