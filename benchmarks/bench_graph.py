@@ -205,11 +205,12 @@ class Case:
         has a subscriber (a recorder of the typed or the step topic), else ``tick_steps``
         (at most ``batch_steps``) of them (config/nodes.yaml)."""
         from railvib_ros.nodes.parameters import node_defaults
+        from railvib_ros.runtime.simulator import wake_steps
 
-        defaults = node_defaults(graph.SIMULATOR_NODE)
         if self.record_typed or self.per_step_records:
             return 1.0 / SAMPLE_RATE_HZ
-        return min(defaults['tick_steps'], defaults['batch_steps']) / SAMPLE_RATE_HZ
+        defaults = node_defaults(graph.SIMULATOR_NODE)
+        return wake_steps(defaults['tick_steps'], defaults['batch_steps']) / SAMPLE_RATE_HZ
 
 
 @dataclass(kw_only=True)

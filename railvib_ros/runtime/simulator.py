@@ -55,7 +55,7 @@ from railvib_ros.track.plausibility import load_rail_bounds
 from railvib_ros.model.wheel_flats import wheel_flat_from_text
 
 __all__ = ['build_runtime', 'load_model', 'PacingSettings', 'SimulatorCounters', 'SimulatorPorts',
-           'SimulatorRuntime', 'WAIT_REPORT_S']
+           'SimulatorRuntime', 'WAIT_REPORT_S', 'wake_steps']
 
 WAIT_REPORT_S = 2.0
 """Waiting longer than this (s) for the nodes of ``wait_for_nodes`` is logged (every 5 s)."""
@@ -73,6 +73,17 @@ class PacingSettings:
     match_timeout_s: float       # longest wait for discovered subscribers before step 1
     lockstep_batch_steps: int    # lock-step maps up to this many steps' samples at once
     tick_steps: int              # real time: steps per wake while no per-step subscriber
+
+    @property
+    def wake_steps(self) -> int:
+        """Real time, no per-step subscriber: steps per wake (:func:`wake_steps`)."""
+        return wake_steps(self.tick_steps, self.batch_steps)
+
+
+def wake_steps(tick_steps: int, batch_steps: int) -> int:
+    """Steps a real-time wake takes while no per-step output has a subscriber: ``tick_steps``
+    but no more than a batch (so the batches still go out ``batch_steps`` apart)."""
+    return min(tick_steps, batch_steps or tick_steps)
 
 
 @dataclass
@@ -162,8 +173,6 @@ class SimulatorRuntime:
         self._wait_for_progress = wait_for_progress
         self._record = np.empty(FIELD_COUNT)
         self._batch = np.empty((max(pacing.batch_steps, 1), FIELD_COUNT))
-        # a wake's steps: no more than a batch, so the batches still go out batch_steps apart
-        self._tick_steps = min(pacing.tick_steps, pacing.batch_steps or pacing.tick_steps)
         self._batched = 0
         # stamp = step index x step + offset; the offset is set when the schedule (re)starts
         self._stamp_offset_ns = 0
@@ -257,7 +266,7 @@ class SimulatorRuntime:
                 self._ports.waiting()
             starved = False
         else:
-            tick = 1 if self._ports.per_step_subscribed() else self._tick_steps
+            tick = 1 if self._ports.per_step_subscribed() else self.pacing.wake_steps
             if self.schedule.wait_for_next(tick):  # deadlines skipped: the stamps may jump
                 self._anchor_stamps = self.pacing.stamps_on_ros_clock
             steps_samples = inputs.take(wait=False, max_steps=tick)
