@@ -42,10 +42,14 @@ class Launched:
     def output(self) -> str:
         return self.log.read_text(encoding='utf-8', errors='replace')
 
-    def stop(self, timeout_s: float = 60.0) -> int:
-        """SIGINT, as Ctrl-C in the user's terminal; the exit code of ``ros2 launch``."""
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
+    def stop(self, timeout_s: float = 60.0, *, presses: int = 1) -> int:
+        """Ctrl-C in the user's terminal, ``presses`` times 50 ms apart: SIGINT to the whole
+        process group (every node gets it, and launch forwards another); the exit code of
+        ``ros2 launch``."""
+        for press in range(presses):
+            if self.process.poll() is None:
+                os.killpg(self.process.pid, signal.SIGINT)
+                time.sleep(0.05)
         return self.process.wait(timeout=timeout_s)
 
 
@@ -58,7 +62,7 @@ def _launch(ros2_tools, installed_env, domain_id: int, tmp_path: Path, *argument
         process = subprocess.Popen(
             [str(ros2_tools.ros2), 'launch', graph.PACKAGE_NAME, 'railvib.launch.py',
              f'bag_path:={bag}', *arguments], env=env, cwd=tmp_path, stdin=subprocess.DEVNULL,
-            stdout=stream, stderr=subprocess.STDOUT)
+            stdout=stream, stderr=subprocess.STDOUT, start_new_session=True)
     return Launched(process=process, env=env, bag=bag, log=log)
 
 
@@ -96,7 +100,7 @@ def launched(ros2_tools, installed_env, tmp_path_factory) -> Iterator[Launched]:
             yield run
         finally:
             if run.process.poll() is None:
-                run.process.kill()
+                os.killpg(run.process.pid, signal.SIGKILL)  # launch and its nodes
     finally:
         lease.release()
 
@@ -223,7 +227,9 @@ def test_sigint_ends_the_launch_cleanly_and_railvib_analyze_reads_the_bag(
     assert 'Set parameter successful' in output, output
     before = recorded_counts(launched.bag)[graph.STEP_TOPIC]
     _wait_recorded(launched, {graph.STEP_TOPIC: before + 1500})
-    assert launched.stop() == 0, launched.output()[-3000:]
+    # an impatient user: Ctrl-C twice (once, a second SIGINT after the spin ended the
+    # simulator with a KeyboardInterrupt traceback and ros2 launch with exit 1)
+    assert launched.stop(presses=2) == 0, launched.output()[-3000:]
     output = launched.output()
     assert 'Traceback' not in output and '[FATAL]' not in output, output[-4000:]
     records = read_step_records(launched.bag)

@@ -73,11 +73,12 @@ CLOCK_QOS = QoSProfile(
 """QoS of ``/clock``: what rclpy's TimeSource subscribes with (best effort, depth 1)."""
 
 SPIN_TIMEOUT_S = 0.1
-# rclpy shuts the contexts down on a thread of its own after a signal, while the main thread may
-# already raise the signal's KeyboardInterrupt (or the error it turns into inside rclpy's C++
-# glue): an error is the shutdown's if the context goes down within this time (s).
-SHUTDOWN_GRACE_S = 1.0
 """Longest a spin call blocks (s): bounds the latency of noticing a shutdown."""
+
+# rclpy shuts the contexts down on a thread of its own after a signal, while a call into rcl
+# may already fail on the context going down: an error is the shutdown's if the context goes
+# down within this time (s).
+SHUTDOWN_GRACE_S = 1.0
 
 
 def stream_publisher(node: Node, message_type: type, topic: str) -> Publisher:
@@ -124,7 +125,7 @@ def spin_until_shutdown(executor: Executor) -> None:
     try:
         while rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     except Exception:  # noqa: BLE001 - RCLError when a signal lands between ok() and the wait
         if not ended_by_shutdown(rclpy.get_default_context()):
@@ -133,9 +134,8 @@ def spin_until_shutdown(executor: Executor) -> None:
 
 def ended_by_shutdown(context: Context, *, grace_s: float = SHUTDOWN_GRACE_S) -> bool:
     """Whether an error just raised is the shutdown's: ``context`` is down, or goes down within
-    ``grace_s`` (s) — a signal's KeyboardInterrupt can come before rclpy's signal thread has
-    shut the context down (seen under load: a pybind11 "Unable to convert call argument" from
-    ``spin_once``, a KeyboardInterrupt inside a graph query)."""
+    ``grace_s`` (s) — the error can come before rclpy's signal thread has shut the context
+    down (seen under load: a pybind11 "Unable to convert call argument" from ``spin_once``)."""
     deadline_s = time.monotonic() + grace_s
     while context.ok():
         if time.monotonic() >= deadline_s:
@@ -173,6 +173,12 @@ def run_node(
     # only be taken by the main thread, after unblocking.
     stop_signals = {signal.SIGINT, signal.SIGTERM}
     signal.pthread_sigmask(signal.SIG_BLOCK, stop_signals)
+    # rclpy's handler (installed by init) shuts the context down and chains to the Python
+    # one: a no-op, so no signal raises KeyboardInterrupt wherever the main thread is. A Ctrl-C
+    # to `ros2 launch` sends two (the terminal's, then launch's): the second once landed after
+    # the spin and ended the simulator with a traceback and exit -2.
+    for signum in stop_signals:
+        signal.signal(signum, _stop_requested)
     try:
         _init_rclpy(argv)
         node = node_factory()
@@ -184,14 +190,9 @@ def run_node(
     kind = executor_kind(node) if callable(executor_kind) else executor_kind
     executor = make_executor(kind)
     executor.add_node(node)
-    try:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, stop_signals)
-        spin_until_shutdown(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass  # a deferred signal delivered before the spin loop started
-    # A second Ctrl-C must not interrupt closing a bag half way; SIGKILL stays the hard stop.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, stop_signals)
+    spin_until_shutdown(executor)
+    # a further Ctrl-C cannot interrupt closing a bag half way; SIGKILL stays the hard stop
     if isinstance(node, Closeable):
         node.close()
     for timer in node.timers:  # nothing fires while the executor shuts down
@@ -200,6 +201,10 @@ def run_node(
     node.destroy_node()
     rclpy.try_shutdown()
     _exit_now(EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK)
+
+
+def _stop_requested(signum: int, frame: object) -> None:
+    """Python-level handler of SIGINT and SIGTERM: nothing to do, rclpy's has shut down."""
 
 
 def _exit_now(code: int) -> NoReturn:
@@ -403,12 +408,11 @@ def fail_node(node: Node, message: str) -> None:
 def quiet_at_shutdown(node: Node, callback: Callable[[], None]) -> Callable[[], None]:
     """``callback`` for a timer that publishes or queries the graph: a SIGINT or SIGTERM may
     shut the context down while the executor runs it, and the error that raises then is the
-    shutdown, not a failure (rclpy would log it as a fatal exception in the callback); so is a
-    KeyboardInterrupt the signal raised inside a graph query (seen under load)."""
+    shutdown, not a failure (rclpy would log it as a fatal exception in the callback)."""
     def run() -> None:
         try:
             callback()
-        except (Exception, KeyboardInterrupt):  # noqa: BLE001 - rclpy's RCLError when dead
+        except Exception:  # noqa: BLE001 - rclpy's RCLError when dead
             if not ended_by_shutdown(node.context):
                 raise
 

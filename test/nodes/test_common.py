@@ -44,6 +44,49 @@ def test_a_failed_worker_thread_stops_the_node_with_exit_1():
     assert 'ZeroDivisionError' in done.stderr  # the traceback, for whoever debugs it
 
 
+SIGNALLED_AGAIN = '''
+import os
+import signal
+
+import rclpy
+from rclpy.node import Node
+from railvib_ros.nodes import common
+
+spin = common.spin_until_shutdown
+
+
+def spin_then_signalled_again(executor):
+    rclpy.try_shutdown()  # as rclpy's handler does on the first Ctrl-C: the spin ends
+    spin(executor)
+    # what Python does with a signal that lands after the spin, wherever the main thread is
+    # (launch's forwarded SIGINT, a SIGTERM): runs the Python-level handler there
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.getsignal(signum)(signum, None)
+        except KeyboardInterrupt:
+            os._exit(3)
+
+
+common.spin_until_shutdown = spin_then_signalled_again
+raise SystemExit(common.run_node(lambda: Node('signalled_again')))
+'''
+
+
+@pytest.mark.graph
+def test_a_stop_signal_just_after_the_spin_ends_the_node_cleanly():
+    # Ctrl-C to `ros2 launch` reaches each node twice (the terminal's, then launch's): a
+    # second SIGINT just after the spin once raised KeyboardInterrupt there (a traceback, exit
+    # -2, `ros2 launch` exit 1); rclpy's handler shuts the context down, Python's may not raise
+    lease = allocate_domain_id()
+    try:
+        done = subprocess.run([sys.executable, '-c', SIGNALLED_AGAIN], capture_output=True,
+                              text=True, timeout=60, env=graph_environment(lease.domain_id))
+    finally:
+        lease.release()
+    assert done.returncode == 0, done.stderr
+    assert 'Traceback' not in done.stderr, done.stderr
+
+
 @pytest.mark.parametrize('text, message', [
     (None, '--params-file /nonexistent/nodes.yaml: cannot read: No such file or directory'),
     ('vehicle_simulator:\n  ros__parameters:\n    pacing: [\n', 'not valid YAML at line 4'),
@@ -103,15 +146,15 @@ def test_a_config_dir_that_does_not_exist_is_refused(start_up):
 
 
 def test_a_timer_callback_cut_by_the_shutdown_is_quiet_and_a_live_one_is_not():
-    # a SIGINT can raise KeyboardInterrupt inside a graph query of a timer callback before
-    # rclpy's signal thread has shut the context down (seen under load: a fatal line and a
-    # traceback at a clean stop)
+    # a graph query of a timer callback can fail on the context going down before rclpy's
+    # signal thread has finished the shutdown (seen under load: a fatal line and a traceback at
+    # a clean stop)
     from types import SimpleNamespace
 
     from railvib_ros.nodes.common import quiet_at_shutdown, SHUTDOWN_GRACE_S
 
     def cut() -> None:
-        raise KeyboardInterrupt
+        raise RuntimeError('rcl context is invalid')
 
     def context_going_down_after(delay_s: float) -> SimpleNamespace:
         down_at_s = time.monotonic() + delay_s
@@ -123,7 +166,7 @@ def test_a_timer_callback_cut_by_the_shutdown_is_quiet_and_a_live_one_is_not():
     quiet_at_shutdown(shutting, cut)()              # swallowed: the signal came first
     running = SimpleNamespace(context=context_going_down_after(float('inf')))
     started_s = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(RuntimeError):
         quiet_at_shutdown(running, cut)()
     assert time.monotonic() - started_s >= SHUTDOWN_GRACE_S
 

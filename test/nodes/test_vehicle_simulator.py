@@ -591,14 +591,22 @@ def test_a_second_publisher_of_step_records_is_reported(graph_runner, probe):
 
 
 @pytest.mark.parametrize('node_name', [SIM, TRACK, graph.RECORDER_NODE])
-def test_sigterm_exits_0_without_traceback(graph_runner, probe, node_name, tmp_path):
-    # SIGTERM (what a process manager sends) ends a running node as cleanly as SIGINT
+@pytest.mark.parametrize('stop_signal', [signal.SIGTERM, signal.SIGINT])
+def test_a_stop_signal_repeated_until_the_node_is_gone_exits_0_without_traceback(
+        graph_runner, probe, node_name, stop_signal, tmp_path):
+    # SIGTERM (what a process manager sends) ends a running node as cleanly as SIGINT, and so
+    # do more of them while it stops: Ctrl-C to `ros2 launch` reaches each node twice (the
+    # terminal's and launch's), an impatient user presses it again (once a second SIGINT just
+    # after the spin gave a KeyboardInterrupt traceback and exit -2)
     parameters = {'bag_path': str(tmp_path / 'bag')} if node_name == graph.RECORDER_NODE \
         else {}
     node = graph_runner.start(node_name, parameters=parameters)
     wait_for_node(node_name, context=probe.node.context, timeout_s=30.0)
-    node.process.send_signal(signal.SIGTERM)
-    assert node.process.wait(timeout=15) == 0
+    deadline_s = time.monotonic() + 15.0
+    while node.process.poll() is None and time.monotonic() < deadline_s:
+        node.process.send_signal(stop_signal)
+        time.sleep(0.002)
+    assert node.process.wait(timeout=1.0) == 0, node.stderr()
     assert 'Traceback' not in node.stderr(), node.stderr()
 
 
