@@ -159,6 +159,15 @@ simulation:
   # generator fades its profile in at the start: the vehicle starts at rest, the rail does not
   segment_fade_in_s: 0.5
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
+  # a step is flagged under_sampled (step record, /diagnostics WARN, analyze) within reach of
+  # a wheel's rail sample whose 4th difference |Δ⁴r| exceeds this (m): an impact (a dip, a
+  # flat) whose response the input rate cannot carry. Hertz contact, cosine dips 0.02-2 mm at
+  # 80 km/h against the same runs fed 10x the samples: the force error is ~0.17 % of P0 per
+  # µm of |Δ⁴r| (docs/accuracy.md, "Impacts"); 12 µm guards 2 % of P0, the default FRA class 5
+  # track at 1 kHz reaches 4.2 µm. The flag holds for under_sampled_hold_s after the sample:
+  # after a contact loss the two runs part for ~0.25 s (the bogie's response)
+  under_sampled_fourth_difference_m: 1.2e-5
+  under_sampled_hold_s: 0.25
 
 # Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).
 schemes:

@@ -20,8 +20,8 @@ import numpy as np
 from railvib_ros.errors import InputFileError
 from railvib_ros.protocol.graph import IRREGULARITY_TOPIC, root_name, STEP_TOPIC, TOPIC_TYPES
 from railvib_ros.protocol.step_record import (
-    BATCH_LABEL, decode_records, FIELD_COUNT, KNOWN_LABELS, LAYOUT_LABEL, STEP_FIELDS,
-    StepRecords)
+    BATCH_LABEL, decode_records, KNOWN_LABELS, LAYOUT_LABEL, STEP_FIELDS,
+    StepRecords, upgraded_rows)
 
 __all__ = ['MESSAGE_TYPE', 'output_step_s', 'read_step_records', 'read_step_rows', 'Segment',
            'segments', 'streamed_track_s']
@@ -67,11 +67,13 @@ def read_step_rows(bag_path: Path | str, *, topic: str = STEP_TOPIC) -> np.ndarr
                 if labels and labels[0].startswith('step') and labels[0] not in KNOWN_LABELS:
                     raise InputFileError(f'{path}: {topic}: record layout {labels[0][:40]} is '
                                          f'not one this version reads ({LAYOUT_LABEL})')
+                label = labels[0] if labels and labels[0] in KNOWN_LABELS else LAYOUT_LABEL
+                fields = KNOWN_LABELS[label]
                 data = np.asarray(message.data, dtype=float)
-                if data.size != FIELD_COUNT and not (batch and data.size % FIELD_COUNT == 0):
+                if data.size != fields and not (batch and data.size % fields == 0):
                     raise InputFileError(f'{path}: {topic}: message of {data.size} values, a '
-                                         f'step record has {FIELD_COUNT}')
-                rows.append(data.reshape(-1, FIELD_COUNT))
+                                         f'step record has {fields}')
+                rows.append(upgraded_rows(data.reshape(-1, fields), label))
     except InputFileError:
         raise
     except Exception as exc:  # noqa: BLE001 - rosbags raises many types; report one line

@@ -35,7 +35,8 @@ __all__ = ['coverage_lines', 'CSV_COLUMNS', 'SEGMENT_KEYS', 'segment_rows', 'wri
 # lead_s, config/nodes.yaml): that tail is not a gap; what is missing beyond it is
 _TAIL_MARGIN_S = 0.05
 
-SEGMENT_KEYS = ('segment', 'start_s', 'end_s', 'steps', 'ks3_n_per_m', 'cs3_n_s_per_m', 'wheel')
+SEGMENT_KEYS = ('segment', 'start_s', 'end_s', 'steps', 'under_sampled_steps', 'ks3_n_per_m',
+                'cs3_n_s_per_m', 'wheel')
 CSV_COLUMNS = SEGMENT_KEYS + WHEEL_METRICS + COMFORT_COLUMNS
 
 
@@ -67,6 +68,7 @@ def segment_rows(records: StepRecords, found: list[Segment], *, static_load_n: f
             rows.append({'segment': number, 'start_s': float(records.time_s[segment.start]),
                          'end_s': float(records.time_s[segment.stop - 1]),
                          'steps': segment.stop - segment.start,
+                         'under_sampled_steps': int(records.under_sampled[part].sum()),
                          'ks3_n_per_m': segment.stiffness_n_per_m,
                          'cs3_n_s_per_m': segment.damping_n_s_per_m, 'wheel': wheel,
                          **{name: float(values[name][index]) for name in WHEEL_METRICS},
@@ -82,14 +84,21 @@ def _summary_lines(records: StepRecords, found: list[Segment],
     lines = [f'{records.time_s.size} step records, {len(found)} segment(s), '
              f'{int(records.starved.sum())} starved step(s), '
              f'{int(records.segment.max()) + 1} stream segment(s), '
-             f'{int(records.bridged.sum())} bridged step(s)'
+             f'{int(records.bridged.sum())} bridged step(s), '
+             f'{int(records.under_sampled.sum())} under-sampled step(s)'
              + (f'; not analysed (settling, ramps): {skipped}' if skipped else ''),
-             f'{"seg":>3s} {"Ks3 N/m":>10s} {"from s":>8s} {"to s":>8s}  {"wheel":14s} '
+             f'{"seg":>4s} {"Ks3 N/m":>10s} {"from s":>8s} {"to s":>8s}  {"wheel":14s} '
              f'{"range":>9s} {"rms":>9s} {"fluct":>7s} {"dP/P0":>7s}']
-    lines += [f'{row["segment"]:3d} {row["ks3_n_per_m"]:10.4g} {row["start_s"]:8.3f} '
+    lines += [f'{row["segment"]:3d}{"*" if row["under_sampled_steps"] else " "} '
+              f'{row["ks3_n_per_m"]:10.4g} {row["start_s"]:8.3f} '
               f'{row["end_s"]:8.3f}  {row["wheel"]:14s} {row["accel_range_m_per_s2"]:9.4g} '
               f'{row["accel_rms_m_per_s2"]:9.4g} {row["fluctuation_coefficient"]:7.4f} '
               f'{row["unloading_ratio"]:7.4f}' for row in rows]
+    if any(row['under_sampled_steps'] for row in rows):
+        lines.append('* under-sampled steps in the segment: an impact its input rate could '
+                     'not carry, forces may be off by more than 2 % of P0 (under_sampled_steps '
+                     'in the CSV; run it with the stream at the sub-step rate: '
+                     'docs/defects.md)')
     return lines
 
 

@@ -11,6 +11,13 @@ generator fades its profile in from 0 at its start; those steps are flagged ``br
 a segment (a new one begins, or :meth:`TrackFollower.finish_segment` at the stream's end) first
 takes its last steps on the rail continued past its last sample (flagged ``bridged``); the step
 index goes on, and samples after an end begin a new segment.
+
+A step is flagged ``under_sampled`` where its input cannot carry the response it computes:
+within the reconstruction's reach of a wheel's rail sample whose 4th difference |Δ⁴r| exceeds
+``under_sampled_fourth_difference_m``, and ``under_sampled_hold_s`` after it (vehicle.yaml).
+|Δ⁴r| is the rail's content near the input's Nyquist rate (for a rail smooth on the sample
+spacing h it is h⁴·r''''): an impact (a dip, a flat) sampled too coarsely for its contact
+response. Fed the samples at the sub-step rate the same rail gives ~10⁻⁴ of it.
 """
 from __future__ import annotations
 
@@ -39,6 +46,7 @@ class FollowedStep:
     segment: int
     bridged: bool     # the rail of this step was partly synthesised
     starved: bool     # the first step after the stepping loop waited for input
+    under_sampled: bool   # within reach of rail content the input rate cannot carry
 
 
 class TrackFollower:
@@ -65,7 +73,13 @@ class TrackFollower:
         self._fade_steps = int(round(settings.segment_fade_in_s / settings.output_step_s))
         self._fade_step = self._fade_steps     # steps of the current fade done
         self._fade_from = np.zeros(2)          # left, right height the fade starts from (m)
-        self._flags: collections.deque = collections.deque()   # (bridged, starved) per push
+        # (bridged, starved, rough) per step pushed and not yet taken
+        self._flags: collections.deque = collections.deque()
+        self._rough_limit_m = settings.under_sampled_fourth_difference_m
+        self._hold_steps = int(round(settings.under_sampled_hold_s / settings.output_step_s))
+        self._last_samples = np.zeros((0, len(WHEEL_NAMES)))  # the segment's last 4 (m)
+        self._rough_ahead = 0                      # rough steps in _flags
+        self._since_rough = self._hold_steps + 1   # steps taken since the last rough one
 
     @property
     def simulator(self) -> VehicleSimulator:
@@ -119,7 +133,9 @@ class TrackFollower:
             self._starting = False
             self._simulator.restart_on_rail(heights[0, 0])
         bridged: np.ndarray = np.any(rows[:, 3].reshape(-1, per_step) != 0.0, axis=1)
-        self._flags.extend((bool(flag), starved and index == 0)
+        rough = self._rough_steps(heights)
+        self._rough_ahead += int(rough.sum())
+        self._flags.extend((bool(flag), starved and index == 0, bool(rough[index]))
                            for index, flag in enumerate(bridged))
         simulator = self._simulator
         if len(heights) == 1:
@@ -128,8 +144,18 @@ class TrackFollower:
         else:  # several steps as a whole: the same outputs, 4-6x faster (model/filterbank.py)
             results = simulator.run(heights if per_step > 1 else heights[:, 0],
                                     flush=False).steps(simulator.step_index)
-        steps += [self._followed(result, *self._flags.popleft()) for result in results]
+        steps += [self._followed(result) for result in results]
         return steps
+
+    def _rough_steps(self, heights: np.ndarray) -> np.ndarray:
+        """Per step of ``heights`` (steps, per_step, wheels; m): whether a sample's 4th
+        difference (with the 4 before it in the segment) exceeds the limit on any wheel."""
+        samples = np.concatenate([self._last_samples, heights.reshape(-1, heights.shape[-1])])
+        self._last_samples = samples[-4:]
+        fourth = np.zeros(len(heights) * heights.shape[1])
+        if len(samples) > 4:  # differences end at the newest sample of their five
+            fourth[len(fourth) - len(samples) + 4:] = np.abs(np.diff(samples, 4, axis=0)).max(1)
+        return np.any(fourth.reshape(len(heights), -1) > self._rough_limit_m, axis=1)
 
     def _fade(self, rows: np.ndarray, per_step: int) -> None:
         """Raise the rail from the segment's first heights, step by step (in place)."""
@@ -144,12 +170,24 @@ class TrackFollower:
     def finish_segment(self) -> list[FollowedStep]:
         """Take the current segment's remaining steps on its rail continued past the end; the
         next samples begin a new segment."""
-        steps = [self._followed(result, True, self._flags.popleft()[1])
-                 for result in self._simulator.flush()]
+        steps = [self._followed(result, bridged=True) for result in self._simulator.flush()]
         self._flags.clear()
         self._buffer = None
+        self._last_samples = self._last_samples[:0]
+        self._rough_ahead = 0
+        self._since_rough = self._hold_steps + 1
         return steps
 
-    def _followed(self, result: StepResult, bridged: bool, starved: bool) -> FollowedStep:
+    def _followed(self, result: StepResult, *, bridged: bool = False) -> FollowedStep:
+        """The step of ``result``, with the flags of the oldest step pushed and not taken."""
+        was_bridged, starved, rough = self._flags.popleft()
+        if rough:
+            self._rough_ahead -= 1
+            self._since_rough = 0
+        else:
+            self._since_rough += 1
         return FollowedStep(result=result, step_index=result.step_index,
-                            segment=self._segment, bridged=bool(bridged), starved=starved)
+                            segment=self._segment, bridged=bridged or was_bridged,
+                            starved=starved,
+                            under_sampled=(self._rough_ahead > 0
+                                           or self._since_rough <= self._hold_steps))

@@ -138,6 +138,11 @@ class SimulationSettings:
     """A live change of Ks3 is ramped over at least this (s) per decade it spans."""
     segment_fade_in_s: float
     absurd_static_deflection_m: float
+    under_sampled_fourth_difference_m: float
+    """A step is flagged ``under_sampled`` near a wheel's rail sample whose 4th difference
+    exceeds this (m): content near the input's Nyquist rate the reconstruction cannot carry."""
+    under_sampled_hold_s: float
+    """... and for this long after it (s): the response to the mis-resolved impact."""
 
     @property
     def model_step_s(self) -> float:
@@ -203,4 +208,6 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'elastic_layer_ramp_s_per_decade': Field(float, in_range(0.0, 60.0)),
     'segment_fade_in_s': Field(float, in_range(0.0, 10.0)),
     'absurd_static_deflection_m': Field(float, positive),
+    'under_sampled_fourth_difference_m': Field(float, positive),
+    'under_sampled_hold_s': Field(float, in_range(0.0, 10.0)),
 }

@@ -221,7 +221,9 @@ def _settings(values: object, source: str) -> SimulationSettings:
         elastic_layer_ramp_stage_s=raw['elastic_layer_ramp_stage_s'],
         elastic_layer_ramp_s_per_decade=raw['elastic_layer_ramp_s_per_decade'],
         segment_fade_in_s=raw['segment_fade_in_s'],
-        absurd_static_deflection_m=raw['absurd_static_deflection_m'])
+        absurd_static_deflection_m=raw['absurd_static_deflection_m'],
+        under_sampled_fourth_difference_m=raw['under_sampled_fourth_difference_m'],
+        under_sampled_hold_s=raw['under_sampled_hold_s'])
 
 
 def static_deflection_warning(params: VehicleParameters, limit_m: float) -> str | None:

@@ -8,6 +8,7 @@ And a run pushed step by step: the reference of the whole-run path.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import scipy.integrate
@@ -19,8 +20,8 @@ from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['dip_wheel_samples', 'hertz_reference', 'hub_ringing_frequencies_hz', 'MultiSineRail',
-           'ringing_frequencies_hz', 'run_step_by_step', 'smooth_rail_errors',
+__all__ = ['CosineDip', 'dip_wheel_samples', 'hertz_reference', 'hub_ringing_frequencies_hz',
+           'MultiSineRail', 'ringing_frequencies_hz', 'run_step_by_step', 'smooth_rail_errors',
            'steady_state_motion', 'steady_state_response']
 
 
@@ -162,6 +163,7 @@ def ringing_frequencies_hz(signal: np.ndarray, step_s: float, order: int) -> np.
 
 def hertz_reference(matrices: SystemMatrices, rail: ReconstructionKernel,
                     wheel_samples_m: np.ndarray, step_s: float, *, rtol: float = 1e-9,
+                    rail_m: Callable[[float], np.ndarray] | None = None,
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Hub accelerations and contact forces of the nonlinear model by an implicit ODE solver.
 
@@ -169,7 +171,9 @@ def hertz_reference(matrices: SystemMatrices, rail: ReconstructionKernel,
     integrated by scipy's Radau (implicit Runge-Kutta, order 5, analytic Jacobian) from
     static equilibrium on the rail r(t) that ``rail`` reconstructs from the samples (row k at
     t = k·step; row 0 the start, level before it, held after the last): the same continuous
-    input the simulator sees, integrated by an independent method.
+    input the simulator sees, integrated by an independent method. Given ``rail_m`` (the 8
+    wheels' rail at t, m: e.g. :meth:`CosineDip.wheel_heights_m`), r(t) is that instead and the
+    samples only say how many steps (the truth of a continuous rail, not of its samples).
 
     Returns:
         (N, 8) hub accelerations (m/s²) and contact forces (N) at t = step, …, N·step for the
@@ -179,12 +183,13 @@ def hertz_reference(matrices: SystemMatrices, rail: ReconstructionKernel,
     count = samples.shape[0]
     offsets = np.arange(-rail.history, rail.lookahead + 2)
 
-    def rail_at(t: float) -> np.ndarray:
+    def sampled_rail_m(t: float) -> np.ndarray:
         start = min(max(int(np.floor(t / step_s)), 0), count - 1)
         fraction = min(max(t / step_s - start, 0.0), 1.0)
         window = samples[np.clip(start + offsets, 0, count - 1)]
         return rail.weights_at(fraction) @ window
 
+    rail_at = sampled_rail_m if rail_m is None else rail_m
     contact = matrices.contact
     selection = matrices.contact_selection
     n = matrices.mass.shape[0]
@@ -220,16 +225,48 @@ def hertz_reference(matrices: SystemMatrices, rail: ReconstructionKernel,
     return accel, force
 
 
+@dataclass(frozen=True)
+class CosineDip:
+    """A cosine dip (a dipped joint, a local settlement): ``length_m`` long, starting
+    ``start_m`` ahead of the front axle at t = 0, ``depth_m`` deep on the left rail and
+    ``right_fraction`` of it on the right, passed at ``speed_m_per_s``."""
+
+    depth_m: float
+    speed_m_per_s: float = 22.22
+    start_m: float = 0.2
+    length_m: float = 0.3
+    right_fraction: float = 0.8
+
+    def left_m(self, positions_m: np.ndarray) -> np.ndarray:
+        """The left rail's height (m) at track positions (m; the front axle at 0 at t = 0)."""
+        along = np.asarray(positions_m, dtype=float) - self.start_m
+        inside = (along >= 0.0) & (along <= self.length_m)
+        return np.where(inside, -0.5 * self.depth_m * (
+            1 - np.cos(2 * np.pi * along / self.length_m)), 0.0)
+
+    def wheel_heights_m(self, params: VehicleParameters) -> Callable[[float], np.ndarray]:
+        """The 8 wheels' rail at time t (s), continuous: each axle passes the dip later by its
+        distance behind the front axle."""
+        positions = -np.repeat(trailing_distances_m(params), 2)
+        right = np.tile([0.0, 1.0], len(positions) // 2).astype(bool)
+
+        def at(t_s: float) -> np.ndarray:
+            left = self.left_m(self.speed_m_per_s * t_s + positions)
+            return np.where(right, self.right_fraction * left, left)
+
+        return at
+
+
 def dip_wheel_samples(params: VehicleParameters, rail: ReconstructionKernel, depth_m: float,
                       steps: int, *, speed_m_per_s: float = 22.22,
                       step_s: float = 1e-3) -> np.ndarray:
-    """Wheel rail samples (steps + 1, 8) of a cosine dip: 0.3 m long, 0.2 m ahead of the front
-    axle, ``depth_m`` deep on the left rail and 0.8 of it on the right; row 0 the start."""
+    """Wheel rail samples (steps + 1, 8) of :class:`CosineDip` ``depth_m`` deep, the front
+    axle's samples mapped to the wheels as the simulator node does; row 0 the start."""
+    dip = CosineDip(depth_m, speed_m_per_s=speed_m_per_s)
     positions = speed_m_per_s * step_s * np.arange(steps + 1)
-    inside = (positions >= 0.2) & (positions <= 0.5)
-    left = np.where(inside, -0.5 * depth_m * (1 - np.cos(2 * np.pi * (positions - 0.2) / 0.3)),
-                    0.0)
-    return wheel_inputs_from_samples(params, positions, left, 0.8 * left, kernel=rail)
+    left = dip.left_m(positions)
+    return wheel_inputs_from_samples(params, positions, left, dip.right_fraction * left,
+                                     kernel=rail)
 
 
 def hub_ringing_frequencies_hz(params: VehicleParameters,

@@ -131,6 +131,11 @@ class VehicleSimulator:
         return self._substeps_taken
 
     @property
+    def input_samples_per_step(self) -> int:
+        """Rail samples per output step."""
+        return self._per_step
+
+    @property
     def lookahead_steps(self) -> int:
         """Pushes by which a step's result trails its end sample (the reconstruction's)."""
         return self._lookahead_steps

@@ -7,9 +7,10 @@ counter is a key-value. What is an error: data lost or refused (dropped samples,
 steps, chunks dropped as malformed or non-finite or at another rate, another simulator on the
 same topics); what is a warning: waiting for input (starvation), a stream handled (gap,
 restart, resync, stale or implausible chunk), a refused parameter change, a live change's
-transient. A real-time loop more than 1 ms late that caught up (an overrun: several a second on
-a loaded 2-core host) changes no output (the stamps are simulation time): it is said, not
-warned about; a loop too late to catch up skips steps, an error.
+transient, steps flagged under-sampled (an impact the input rate cannot carry). A real-time
+loop more than 1 ms late that caught up (an overrun: several a second on a loaded 2-core host)
+changes no output (the stamps are simulation time): it is said, not warned about; a loop too
+late to catch up skips steps, an error.
 """
 from __future__ import annotations
 
@@ -34,6 +35,8 @@ _SIMULATOR_COUNTERS = (
     ('refused_parameters', WARN, 'parameter changes refused'),
     ('change_transients', WARN, 'live change with a transient'),
     ('refused_publishes', WARN, 'publishes refused by the middleware'),
+    ('under_sampled_steps', WARN, 'steps under-sampled: an impact the input rate cannot carry '
+     '(stream at the sub-step rate: input_samples_per_step = substeps)'),
 )
 _CHUNK_LEVELS = {'malformed': ERROR, 'non_finite': ERROR, 'rate_mismatch': ERROR,
                  'implausible_rail': ERROR, 'overflow': ERROR,

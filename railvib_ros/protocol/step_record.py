@@ -3,11 +3,12 @@
 The simulator publishes it as std_msgs/Float64MultiArray on the step topic (one message per
 1 ms step), the recorder stores it, and the bag analysis decodes it with
 :func:`decode_records`. The message's one dimension is labelled with the short layout id
-:data:`LAYOUT_LABEL` (``step/v1``: these 35 fields in this order; another layout gets another
+:data:`LAYOUT_LABEL` (``step/v2``: these 36 fields in this order; another layout gets another
 id), and the field names go once, latched, on the step-layout topic as :data:`LAYOUT_JSON`,
 which the recorder records too: a bag describes itself at ~350 bytes per step, where the
 field names in every message (0.1's label :data:`LEGACY_FIELDS_LABEL`, still read) cost ~1 175.
-Layout (:data:`STEP_FIELDS`, 35 values):
+Records of the older layouts (``step/v1`` and 0.1's, 35 fields: no ``under_sampled``) are read
+with it 0 (:func:`upgraded_rows`). Layout (:data:`STEP_FIELDS`, 36 values):
 
 ====  =======================================================================
 0     sim_time_s: model time at the end of the step (s)
@@ -24,7 +25,10 @@ Layout (:data:`STEP_FIELDS`, 35 values):
       moved, and the model started again at rest there (:mod:`railvib_ros.protocol.stream`)
 33    bridged: 1 where the step's rail was partly synthesised (a short gap in the stream
       bridged, or the end of a segment continued past its last sample), else 0
-34    run_id: a random integer drawn when the simulator started, the same on all its
+34    under_sampled: 1 where the step is within reach of rail content its input rate cannot
+      carry (an impact fed 1 sample a step: forces and accelerations may be off by more than
+      2 % of P0; stream at the sub-step rate), else 0 (:mod:`railvib_ros.model.follower`)
+35    run_id: a random integer drawn when the simulator started, the same on all its
       records: a restarted simulator, or a second one in the domain, is another run
 ====  =======================================================================
 """
@@ -41,9 +45,9 @@ from railvib_ros.model.outputs import FLOOR_POINT_NAMES, ModelOutputs, StepResul
 
 __all__ = ['BATCH_LABEL', 'decode_records', 'encode_record', 'FIELD_COUNT', 'KNOWN_LABELS',
            'LAYOUT_JSON', 'LAYOUT_LABEL', 'LEGACY_FIELDS_LABEL', 'run_and_step_of', 'STEP_FIELDS',
-           'StepRecords']
+           'StepRecords', 'upgraded_rows']
 
-STEP_FIELDS: tuple[str, ...] = (
+_V1_FIELDS: tuple[str, ...] = (
     ('sim_time_s', 'step_index', 'elastic_layer_stiffness_n_per_m',
      'elastic_layer_damping_n_s_per_m')
     + tuple(f'hub_accel_{wheel}_m_per_s2' for wheel in WHEEL_NAMES)
@@ -51,15 +55,17 @@ STEP_FIELDS: tuple[str, ...] = (
     + tuple(f'contact_lost_{wheel}' for wheel in WHEEL_NAMES)
     + tuple(f'{point}_m_per_s2' for point in FLOOR_POINT_NAMES)
     + ('starved', 'segment', 'bridged', 'run_id'))
+STEP_FIELDS: tuple[str, ...] = _V1_FIELDS[:-1] + ('under_sampled', 'run_id')
 FIELD_COUNT = len(STEP_FIELDS)
-LEGACY_FIELDS_LABEL = 'step:' + ','.join(STEP_FIELDS)
+LEGACY_FIELDS_LABEL = 'step:' + ','.join(_V1_FIELDS)
 """The label of 0.1's records (every field name in every message); read, no longer written."""
-LAYOUT_LABEL = 'step/v1'
+LAYOUT_LABEL = 'step/v2'
 """The label of each record's dimension: the layout's id."""
 LAYOUT_JSON = json.dumps({'layout': LAYOUT_LABEL, 'fields': list(STEP_FIELDS)})
 """The layout's description, published latched on the step-layout topic (std_msgs/String)."""
-KNOWN_LABELS = frozenset({LAYOUT_LABEL, LEGACY_FIELDS_LABEL})
-"""Labels of records this version reads (the same fields)."""
+KNOWN_LABELS: dict[str, int] = {LAYOUT_LABEL: FIELD_COUNT, 'step/v1': len(_V1_FIELDS),
+                                LEGACY_FIELDS_LABEL: len(_V1_FIELDS)}
+"""Labels of records this version reads, with their number of fields."""
 BATCH_LABEL = 'batch'
 """A batch of records (the step-batch topic): two dimensions, ``batch`` (n records, stride
 n·FIELD_COUNT) then :data:`LAYOUT_LABEL` (FIELD_COUNT values, stride FIELD_COUNT); the data
@@ -72,12 +78,14 @@ _FLOOR = slice(_LOST.stop, _LOST.stop + len(FLOOR_POINT_NAMES))
 _STARVED = STEP_FIELDS.index('starved')
 _SEGMENT = STEP_FIELDS.index('segment')
 _BRIDGED = STEP_FIELDS.index('bridged')
+_UNDER_SAMPLED = STEP_FIELDS.index('under_sampled')
 _RUN_ID = STEP_FIELDS.index('run_id')
 
 
 def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: float,
                   damping_n_s_per_m: float, starved: bool, out: np.ndarray, segment: int = 0,
-                  bridged: bool = False, run_id: int = 0) -> np.ndarray:
+                  bridged: bool = False, under_sampled: bool = False,
+                  run_id: int = 0) -> np.ndarray:
     """Fill ``out`` (FIELD_COUNT floats) with one step's record and return it."""
     out[0] = result.time_s
     out[1] = step_index
@@ -90,6 +98,7 @@ def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: flo
     out[_STARVED] = float(starved)
     out[_SEGMENT] = segment
     out[_BRIDGED] = float(bridged)
+    out[_UNDER_SAMPLED] = float(under_sampled)
     out[_RUN_ID] = run_id
     return out
 
@@ -116,6 +125,7 @@ class StepRecords(ModelOutputs[np.ndarray]):
     starved: np.ndarray
     segment: np.ndarray
     bridged: np.ndarray
+    under_sampled: np.ndarray
     run_id: np.ndarray
 
 
@@ -136,4 +146,14 @@ def decode_records(rows: np.ndarray) -> StepRecords:
                        starved=rows[:, _STARVED] > 0.5,
                        segment=rows[:, _SEGMENT].astype(np.int64),
                        bridged=rows[:, _BRIDGED] > 0.5,
+                       under_sampled=rows[:, _UNDER_SAMPLED] > 0.5,
                        run_id=rows[:, _RUN_ID].astype(np.int64))
+
+
+def upgraded_rows(rows: np.ndarray, label: str) -> np.ndarray:
+    """(N, FIELD_COUNT) records from (N, fields) records of the layout ``label`` (a key of
+    :data:`KNOWN_LABELS`): the older layouts' rows get ``under_sampled`` 0 (their simulators
+    did not tell)."""
+    if KNOWN_LABELS[label] == FIELD_COUNT:
+        return rows
+    return np.insert(rows, _UNDER_SAMPLED, 0.0, axis=1)

@@ -86,6 +86,15 @@ def wake_steps(tick_steps: int, batch_steps: int) -> int:
     return min(tick_steps, batch_steps or tick_steps)
 
 
+def under_sampled_warning(input_rate_hz: float) -> str:
+    """What the node says when steps are flagged ``under_sampled``, with the remedy."""
+    return (f'steps flagged under_sampled: an impact (a dip, a joint, a flat) the '
+            f'{input_rate_hz:g} Hz input cannot carry, contact forces may be off by more '
+            'than 2 % of P0; stream it at the sub-step rate: the generator\'s sample_rate_hz '
+            '10x, the simulator\'s substeps = input_samples_per_step = 10 (docs/defects.md, '
+            '"Impacts in the live graph")')
+
+
 @dataclass
 class SimulatorCounters:
     """What the stepping loop counts (reported on the status topic and at exit)."""
@@ -96,6 +105,7 @@ class SimulatorCounters:
     waiting_since_s: float | None = None   # clock of the runtime
     stiffness_changes: int = 0
     change_transients: int = 0
+    under_sampled_steps: int = 0
 
 
 class SimulatorPorts(Protocol):
@@ -161,6 +171,8 @@ class SimulatorRuntime:
             step_s=self._step_s, max_catch_up_s=pacing.max_catch_up_s,
             max_catch_up_rate=pacing.max_catch_up_rate, now=clock_s, sleep=sleep)
         self._transients = TransientWatch(step_s=self._step_s)
+        self._under_sampled_warning = under_sampled_warning(
+            self.simulator.input_samples_per_step / self._step_s)
         # compiled changes, from the parameter thread to the stepping thread, in order
         self._plans: queue.SimpleQueue = queue.SimpleQueue()
         self._target_params = self.simulator.params  # what the last accepted change asked for
@@ -328,7 +340,11 @@ class SimulatorRuntime:
                       stiffness_n_per_m=params.elastic_layer_stiffness_n_per_m,
                       damping_n_s_per_m=params.elastic_layer_damping_n_s_per_m,
                       starved=step.starved, out=record, segment=step.segment,
-                      bridged=step.bridged, run_id=self.run_id)
+                      bridged=step.bridged, under_sampled=step.under_sampled,
+                      run_id=self.run_id)
+        if step.under_sampled:
+            self.counters.under_sampled_steps += 1
+            self._ports.warn(self._under_sampled_warning, key='under_sampled', period_s=10.0)
         if self.pacing.batch_steps:
             self._batch[self._batched] = record
             self._batched += 1
@@ -412,6 +428,7 @@ class SimulatorRuntime:
             'dropped_samples': self.inputs.dropped_samples,
             'stiffness_changes': counters.stiffness_changes,
             'change_transients': counters.change_transients,
+            'under_sampled_steps': counters.under_sampled_steps,
             'elastic_layer_stiffness_n_per_m':
                 self.simulator.params.elastic_layer_stiffness_n_per_m,
             'lateness_p50_s': float(np.percentile(lateness, 50)),

@@ -8,7 +8,7 @@ import pytest
 
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
-from railvib_ros.protocol.step_record import encode_record, FIELD_COUNT, LEGACY_FIELDS_LABEL
+from railvib_ros.protocol.step_record import encode_record, FIELD_COUNT, LAYOUT_LABEL
 
 TOPIC = '/railvib/vehicle/step'
 KS3_STEPS = ((2.0e6, 400), (3.0e6, 350))   # (Ks3 N/m, steps): one change at step 400
@@ -44,8 +44,9 @@ def offline_rows() -> np.ndarray:
 
 
 def write_bag(path: Path, rows: np.ndarray, *, storage: str = 'mcap',
-              topic: str = TOPIC) -> Path:
-    """Write ``rows`` as std_msgs/Float64MultiArray CDR messages to a rosbag2 v9 bag."""
+              topic: str = TOPIC, label: str = LAYOUT_LABEL) -> Path:
+    """Write ``rows`` as std_msgs/Float64MultiArray CDR messages to a rosbag2 v9 bag, each
+    labelled ``label`` (a record layout's id)."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import get_typestore, Stores
 
@@ -53,8 +54,9 @@ def write_bag(path: Path, rows: np.ndarray, *, storage: str = 'mcap',
     message_type = typestore.types['std_msgs/msg/Float64MultiArray']
     layout_type = typestore.types['std_msgs/msg/MultiArrayLayout']
     dimension_type = typestore.types['std_msgs/msg/MultiArrayDimension']
-    layout = layout_type(dim=[dimension_type(label=LEGACY_FIELDS_LABEL, size=FIELD_COUNT,
-                                             stride=FIELD_COUNT)], data_offset=0)
+    fields = rows.shape[1]
+    layout = layout_type(dim=[dimension_type(label=label, size=fields, stride=fields)],
+                         data_offset=0)
     plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
     with Writer(path, version=9, storage_plugin=plugin) as writer:
         connection = writer.add_connection(topic, message_type.__msgtype__, typestore=typestore)

@@ -6,7 +6,8 @@ import pytest
 
 from railvib_ros.analysis.bag import output_step_s, read_step_records, read_step_rows, segments
 from railvib_ros.errors import InputFileError
-from railvib_ros.protocol.step_record import decode_records, FIELD_COUNT, STEP_FIELDS
+from railvib_ros.protocol.step_record import (
+    decode_records, FIELD_COUNT, LEGACY_FIELDS_LABEL, STEP_FIELDS)
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -16,6 +17,19 @@ def test_bag_round_trip_is_exact(tmp_path, offline_rows, bag_writer, storage) ->
     records = read_step_records(bag)
     assert output_step_s(records) == pytest.approx(1e-3)
     np.testing.assert_array_equal(records.step_index, np.arange(1, 751))
+
+
+@pytest.mark.parametrize('label', ['step/v1', LEGACY_FIELDS_LABEL])
+def test_a_bag_of_an_older_layout_reads_with_under_sampled_0(tmp_path, offline_rows, bag_writer,
+                                                             label) -> None:
+    # 0.2's and 0.1's simulators wrote 35 fields (no under_sampled before run_id)
+    rows = offline_rows.copy()
+    flag = STEP_FIELDS.index('under_sampled')
+    rows[::3, flag] = 1.0
+    bag = bag_writer(tmp_path / 'old', np.delete(rows, flag, axis=1), label=label)
+    read = read_step_rows(bag)
+    assert not read[:, flag].any()
+    np.testing.assert_array_equal(np.delete(read, flag, axis=1), np.delete(rows, flag, axis=1))
 
 
 def test_segments_split_at_the_ks3_change(offline_rows) -> None:

@@ -16,7 +16,7 @@ from railvib_ros.model.assembly import assemble, WHEEL_NAMES
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.protocol.step_record import (
-    decode_records, encode_record, FIELD_COUNT, LEGACY_FIELDS_LABEL)
+    decode_records, encode_record, FIELD_COUNT, LAYOUT_LABEL, STEP_FIELDS)
 
 TOPIC = '/railvib/vehicle/step'
 # the first analysis_start_s (study.yaml, 1 s) of a stream segment is its settling time
@@ -60,7 +60,7 @@ def _write_mcap(path: Path, rows: np.ndarray) -> Path:
     msg_type = store.types['std_msgs/msg/Float64MultiArray']
     layout = store.types['std_msgs/msg/MultiArrayLayout'](
         dim=[store.types['std_msgs/msg/MultiArrayDimension'](
-            label=LEGACY_FIELDS_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)], data_offset=0)
+            label=LAYOUT_LABEL, size=FIELD_COUNT, stride=FIELD_COUNT)], data_offset=0)
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         connection = writer.add_connection(TOPIC, msg_type.__msgtype__, typestore=store)
         for row in rows:
@@ -99,6 +99,23 @@ def test_analyze_matches_offline_metrics(tmp_path, capsys) -> None:
                 comfort['iso2631_awk_m_per_s2'][0], rel=1e-9)
     # The Ks3 change matters to the numbers (the test can tell the segments apart).
     assert got[0]['accel_rms_m_per_s2'] != table[0]['accel_rms_m_per_s2']
+
+
+def test_analyze_marks_the_segments_with_under_sampled_steps(tmp_path, capsys) -> None:
+    rows = _offline_run()[0]
+    rows[CHANGE_STEP + 100:CHANGE_STEP + 350, STEP_FIELDS.index('under_sampled')] = 1.0
+    out = tmp_path / 'out'
+    assert main([str(_write_mcap(tmp_path / 'bag', rows)), '--output-dir', str(out),
+                 '--no-figures', '--preset', 'physical']) == 0
+    text = capsys.readouterr().out
+    assert '250 under-sampled step(s)' in text
+    marked = [line.split()[0] for line in text.splitlines() if 'axle1_left' in line]
+    assert marked == ['1', '2*'], text
+    assert '* under-sampled steps in the segment' in text and 'sub-step rate' in text
+    with (out / 'analysis_metrics.csv').open() as stream:
+        counts = {row['segment']: int(row['under_sampled_steps'])
+                  for row in csv.DictReader(stream)}
+    assert counts == {'1': 0, '2': 250}
 
 
 def test_analyze_errors_are_one_line(tmp_path, capsys) -> None:

@@ -121,3 +121,60 @@ def test_after_a_stream_end_every_sample_was_a_step_and_the_next_begin_a_segment
     assert all(s.bridged for s in steps[-lookahead:])
     after = follower.push_steps([[row] for row in _rows(100, 2000, np.random.default_rng(3))])
     assert {s.segment for s in after} == {1} and after[0].step_index == 601
+
+
+def _dip_rows(depth_m: float, steps: int, per_step: int) -> list[list[list[float]]]:
+    # the front axle's samples of reference.CosineDip, per_step of them a 1 ms step
+    from railvib_ros.model.reference import CosineDip
+
+    dip = CosineDip(depth_m)
+    positions = dip.speed_m_per_s * 1e-3 / per_step * np.arange(1, steps * per_step + 1)
+    left = dip.left_m(positions)
+    rows = np.column_stack([positions, left, dip.right_fraction * left, 0.0 * left])
+    return rows.reshape(steps, per_step, 4).tolist()
+
+
+def _followed_dip(depth_m: float, steps: int, per_step: int) -> tuple[np.ndarray, np.ndarray,
+                                                                      float]:
+    config = load_vehicle_config()
+    params = config.preset('physical')
+    simulator = VehicleSimulator(params=params, settings=config.settings(
+        scheme='hertz', substeps=per_step), input_samples_per_step=per_step)
+    follower = TrackFollower(simulator, trailing_distances_m(params))
+    followed = follower.push_steps(_dip_rows(depth_m, steps, per_step)) + (
+        follower.finish_segment())
+    return (np.array([s.result.contact_force_n for s in followed]),
+            np.array([s.under_sampled for s in followed]),
+            simulator.matrices.contact.static_load_n)
+
+
+def test_the_under_sampled_flag_marks_every_impact_step_off_by_2_percent_of_p0():
+    # Hertz contact over cosine dips at 80 km/h, fed the default 1 kHz stream, against the
+    # same stream at 10 samples a step (test_hertz.py: within 0.4 % of P0 of Radau on the
+    # continuous dip): where 1 kHz samples cannot carry the impact the steps are flagged, and
+    # every step not flagged is within 2 % of P0 (vehicle.yaml, under_sampled_*). 500 steps:
+    # the front and second axles over the dip, and the response after them
+    steps = 500
+    for depth_m, off_p0 in ((2e-3, 3.0), (0.5e-3, 0.05), (0.1e-3, 0.01)):
+        force, flagged, static_n = _followed_dip(depth_m, steps, 1)
+        truth, truth_flagged, _ = _followed_dip(depth_m, steps, 10)
+        error_p0 = np.abs(force - truth).max(axis=1) / static_n
+        assert error_p0.max() > off_p0, (depth_m, error_p0.max())  # the error guarded
+        assert error_p0[~flagged].max() < 0.02, (depth_m, error_p0[~flagged].max())
+        assert flagged.any() == (depth_m > 0.1e-3), depth_m  # 0.1 mm: 1.3 % at most
+        assert not truth_flagged.any()                        # 10 kHz carries it
+
+
+def test_the_default_track_at_1_khz_is_not_under_sampled():
+    # the default track (FRA class 5, its speed) at the default 1 kHz: |Δ⁴r| 4.2 µm at most,
+    # below the 12 µm limit; the shortest wavelength there is well resolved
+    from railvib_ros.track.presets import load_track_config
+    from railvib_ros.track.synthesis import RailProfileSynthesizer
+
+    preset = load_track_config().preset(None)
+    synthesizer = RailProfileSynthesizer.from_preset(preset)
+    positions = preset.speed_m_per_s * 1e-3 * np.arange(1, 5001)
+    left, right = synthesizer.evaluate(positions)
+    follower = _follower()
+    followed = follower.push_steps([[[x, a, b, 0.0]] for x, a, b in zip(positions, left, right)])
+    assert len(followed) > 4900 and not any(s.under_sampled for s in followed)

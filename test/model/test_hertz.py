@@ -37,3 +37,31 @@ def test_dip_against_an_implicit_ode_solver(physical, hertz_settings, depth_m, l
     assert bool(lost_steps.any()) == loses_contact
     if loses_contact:
         assert force.max() > 5 * static      # an impact, not a ripple
+
+
+def test_a_dip_fed_at_the_sub_step_rate_is_the_continuous_dip(physical, vehicle_config):
+    # the impact the live graph can carry: the 2 mm dip (contact loss, ~7.6 P0 at re-contact)
+    # fed 10 samples a step (input_samples_per_step = substeps = 10) against Radau on the
+    # continuous dip (no samples): measured 0.37 % of P0, hub RMS 0.03 %; fed 1 sample a step
+    # the same dip is 3.4 P0 and 45 % off (the flag: test_follower.py)
+    from railvib_ros.model.reference import CosineDip
+
+    dip, steps, per_step = CosineDip(2e-3), 200, 10
+    settings = vehicle_config.settings(scheme='hertz', substeps=per_step)
+    rail = kernel(settings.rail_reconstruction)
+    wheels = dip_wheel_samples(physical, rail, dip.depth_m, steps * per_step,
+                               step_s=settings.output_step_s / per_step)
+    simulator = VehicleSimulator(params=physical, settings=settings,
+                                 input_samples_per_step=per_step)
+    simulator.start_on_rail(wheels[0])
+    result = simulator.run(wheels[1:].reshape(steps, per_step, -1))
+    accel, force = hertz_reference(simulator.matrices, rail, wheels[::per_step],
+                                   settings.output_step_s,
+                                   rail_m=dip.wheel_heights_m(physical))
+    compared = slice(0, steps - 10)
+    static = simulator.matrices.contact.static_load_n
+    force_error = np.abs(result.contact_force_n[compared] - force[compared]).max() / static
+    accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[compared]
+                                   - accel[compared]) ** 2) / np.mean(accel[compared] ** 2))
+    assert force_error < 0.02 and accel_error < 0.01, (force_error, accel_error)
+    assert result.contact_lost[compared].any() and force.max() > 7 * static

@@ -16,6 +16,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from railvib_ros.protocol import graph
+from railvib_ros.protocol.step_record import STEP_FIELDS
 from railvib_ros.analysis.bag import read_step_records
 from railvib_ros.cli import analyze, bag_repair
 from railvib_ros.harness.graph_runner import CLIENT_NODE, GraphRunner, wait_until
@@ -146,10 +147,11 @@ def test_simulator_killed_and_restarted_joins_the_stream_without_a_transient(
     simulator.process.wait()
     graph_runner.nodes.pop(SIM)
     graph_runner.start(SIM, parameters=consumers)  # steps once the recorder and probe match
-    first_run = probe.steps[0][34]
+    run_field = STEP_FIELDS.index('run_id')
+    first_run = probe.steps[0][run_field]
 
     def second_run_steps() -> int:
-        return sum(1 for step in list(probe.steps) if step[34] != first_run)
+        return sum(1 for step in list(probe.steps) if step[run_field] != first_run)
 
     probe.wait_until(lambda: second_run_steps() >= 2000, timeout_s=60.0,
                      describe=lambda: f'{len(probe.steps)} steps, {second_run_steps()} of '

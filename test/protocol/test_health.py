@@ -35,6 +35,14 @@ def test_counters_that_grew_since_the_last_report_set_the_level():
     assert lost.message == 'stepping; 10 input samples dropped; 1 malformed chunk(s)'
 
 
+def test_under_sampled_steps_warn_with_the_remedy():
+    before = {**QUIET, 'under_sampled_steps': 0}
+    health = simulator_health(_grown(under_sampled_steps=250), before)
+    assert health.level == WARN
+    assert '250 steps under-sampled' in health.message
+    assert 'input_samples_per_step = substeps' in health.message
+
+
 def test_before_the_first_step_it_says_so():
     assert simulator_health({**QUIET, 'steps': 0}, None).message == (
         'no step yet: waiting for the stream')

@@ -282,3 +282,24 @@ def test_run_returns_when_closed_before_any_input(runtime_factory):
     runtime.close()
     thread.join(timeout=5.0)
     assert not thread.is_alive()
+
+
+def test_an_impact_the_input_cannot_carry_is_flagged_counted_and_warned(
+        runtime_factory, chunk_messages, feed):
+    # a fresh 50 mm flat (0.69 mm deep) at 20 m/s on the 1 kHz stream: a 2.5 ms impact the
+    # samples cannot carry (follower.py); the smooth rail alone is never flagged
+    flagged = {}
+    for flats in ([], ['axle1_left length_m=0.05 start_m=1.0']):
+        runtime, ports, _ = runtime_factory(wheel_flats=flats)
+        feed(runtime, chunk_messages(60))
+        records = decode_records(np.array(ports.records))
+        flagged[bool(flats)] = records.under_sampled
+        assert runtime.status()['under_sampled_steps'] == int(records.under_sampled.sum())
+        assert [step.under_sampled for step in ports.steps] == records.under_sampled.tolist()
+        remedy = [w for w in ports.warnings if 'under_sampled' in w]
+        assert bool(remedy) == bool(flats), ports.warnings
+    assert not flagged[False].any()
+    # from the reconstruction's look-ahead before the first turn's impact (1.0 m: step 50)
+    # to the end of the run (the flat strikes every 2πR = 2.8 m, each hit held 0.25 s)
+    first = int(np.flatnonzero(flagged[True])[0])
+    assert 40 <= first <= 50 and flagged[True][first:].all()
