@@ -20,6 +20,11 @@ Cases (``--cases``, comma-separated):
 - ``-steps`` after either (``ls0-steps``): the recorder takes every step message
   (``step_records_from: step``) and the simulator publishes no batches (``batch_steps: 0``),
   the path before the recorder took the step records in batches (the default).
+- ``-impacts`` after either (``rt-impacts``): the run of ``impacts:=true`` (Hertz contact,
+  10 sub-steps a step, each fed its own sample: the stream at 10 kHz) on the track preset
+  ``fra_class_6_joint`` (a 4 mrad dipped joint at 90 m: the axles cross it 4-5 s into the
+  stream; ``--seconds 10`` covers them). Also reported for every case: the steps flagged
+  ``under_sampled``, the steps a wheel was off the rail, the largest contact force.
 
 Measured per case: step rate (step-index span / receive-time span of the fed steps in the bag),
 the simulator's counters from its final status (logged at exit), CPU % of each process from
@@ -183,16 +188,24 @@ class Case:
     track_s: float
     record_typed: bool
     per_step_records: bool
+    impacts: bool = False
+    """The run of ``impacts:=true`` over a dipped joint (``-impacts``)."""
     """The recorder takes the step topic's own messages and the simulator publishes no batches
     (``-steps``: the path before the recorder took the batches)."""
 
     @property
     def chunk_samples(self) -> int:
-        """Samples per stream message (config/nodes.yaml, as the generator chooses)."""
+        """Steps' samples per stream message (config/nodes.yaml, as the generator chooses;
+        with ``impacts`` the messages carry as many steps, in 10x the samples)."""
         from railvib_ros.nodes.parameters import node_defaults
 
         defaults = node_defaults(graph.TRACK_NODE)
         return defaults['unpaced_chunk_samples' if self.rate_scale == 0 else 'chunk_samples']
+
+    @property
+    def track_preset(self) -> dict[str, str]:
+        """The generator's track preset: the default, or the dipped joint for impacts."""
+        return {'track_preset': 'fra_class_6_joint'} if self.impacts else {}
 
     @property
     def samples(self) -> int:
@@ -288,13 +301,13 @@ def run_case(case: Case, work: Path) -> dict[str, Any]:
         procs = {graph.RECORDER_NODE: runner.start(graph.RECORDER_NODE, parameters={
             'bag_path': str(bag), 'record_typed_topics': case.record_typed,
             'step_records_from': 'step' if case.per_step_records else 'step_batch'})}
-        full_run = graph.full_run_parameters()
+        full_run = graph.full_run_parameters(impacts=case.impacts)
         procs[graph.SIMULATOR_NODE] = runner.start(graph.SIMULATOR_NODE, parameters={
             'pacing': case.pacing, 'publish_per_wheel': True, **full_run[graph.SIMULATOR_NODE],
             **({'batch_steps': 0} if case.per_step_records else {})})
         procs[graph.TRACK_NODE] = runner.start(graph.TRACK_NODE, parameters={
             'duration_s': case.track_s, 'rate_scale': case.rate_scale,
-            **full_run[graph.TRACK_NODE]})
+            **full_run[graph.TRACK_NODE], **case.track_preset})
         sampler = CpuSampler(pids={name: p.process.pid for name, p in procs.items()})
         sampler.start()
         host = HostReference(period_s=case.wake_period_s,
@@ -364,6 +377,9 @@ def analyse_bag(data: dict[str, Any], case: Case, status: dict[str, Any]) -> dic
     # worst gap between consecutive step receptions (the host stalls show up here)
     out['max_receive_gap_ms'] = float(np.diff(receive_s[first:last + 1]).max() * 1e3)
     out['every_sample_stepped'] = out['fed_steps'] == case.samples
+    out['under_sampled_steps'] = int(records.under_sampled.sum())
+    out['contact_lost_steps'] = int(records.contact_lost.any(axis=1).sum())
+    out['max_contact_force_kn'] = float(records.contact_force_n.max() / 1e3)
     chunks = data['chunk_ns'] * 1e-9
     out['stream_chunks_in_bag'] = data['counts'].get(graph.IRREGULARITY_TOPIC, 0)
     out['stream_chunks_expected'] = -(-case.samples // case.chunk_samples)
@@ -382,15 +398,16 @@ def parse_case(name: str, seconds: float, lockstep_track_s: float) -> Case:
     """``rt`` | ``ls<rate_scale>``, each optionally with ``-typed`` and/or ``-steps`` →
     :class:`Case`."""
     base, *suffixes = name.split('-')
-    flags = {'record_typed': 'typed' in suffixes, 'per_step_records': 'steps' in suffixes}
-    known = set(suffixes) <= {'typed', 'steps'}
+    flags = {'record_typed': 'typed' in suffixes, 'per_step_records': 'steps' in suffixes,
+             'impacts': 'impacts' in suffixes}
+    known = set(suffixes) <= {'typed', 'steps', 'impacts'}
     if known and base == 'rt':
         return Case(name=name, pacing='realtime', rate_scale=1.0, track_s=seconds, **flags)
     if known and base.startswith('ls'):
         return Case(name=name, pacing='lockstep', rate_scale=float(base[2:]),
                     track_s=lockstep_track_s, **flags)
     raise argparse.ArgumentTypeError(f'unknown case {name!r} (rt or ls<rate_scale>, with '
-                                     '-typed and/or -steps)')
+                                     '-typed, -steps and/or -impacts)')
 
 
 def format_row(result: dict[str, Any], case: Case) -> list[str]:
@@ -425,6 +442,8 @@ def format_row(result: dict[str, Any], case: Case) -> list[str]:
         f'{result["stream_chunks_in_bag"]}/{result["stream_chunks_expected"]}',
         '-' if typed is None else f'{typed}/{result["typed_missing_total"]}',
         str(result['max_backlog_samples']),
+        f'{result["under_sampled_steps"]}/{result["contact_lost_steps"]}/'
+        f'{result["max_contact_force_kn"]:.0f}',
         'ok' if set(codes.values()) == {0} and not result['tracebacks'] else
         ','.join(f'{n[:3]}={c}' for n, c in codes.items()) + ' ' + ','.join(result['tracebacks']),
     ]
@@ -433,7 +452,8 @@ def format_row(result: dict[str, Any], case: Case) -> list[str]:
 HEADER = ['case', 'steps/s', 'x RT', 'overruns', 'skipped', 'starv n/s/in-bag', 'dropped',
           'late p50 us', 'late p99 ms', 'host p99 ms', 'max gap ms', 'CPU% trk/sim/rec',
           'sim CPU us/step', 'machine %',
-          'steps bag/sim/stream', 'chunks bag/sent', 'typed lost max/sum', 'max backlog', 'exit']
+          'steps bag/sim/stream', 'chunks bag/sent', 'typed lost max/sum', 'max backlog',
+          'usamp/lost/Fmax kN', 'exit']
 
 
 def main() -> int:

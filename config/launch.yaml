@@ -9,3 +9,9 @@ record: true             # run bag_recorder: every vehicle's step + irregularity
 bag_path: ''             # bag directory; '' = rosbag2_<UTC time> in the working directory
 use_sim_time: false      # every node on /clock, published by car 1's simulator
 params_file: ''          # node parameters; '' = the package's config/nodes.yaml
+impacts: false           # true: impacts as the track gives them (joints, dips, flats): Hertz
+                         # contact over impact_substeps sub-steps a step, each fed a sample of
+                         # its own (the stream at impact_substeps x the step rate: 10 kHz);
+                         # at 1 sample a step such steps are flagged under_sampled
+impact_substeps: 10      # ... 10: forces within 0.1 % of P0 of the continuous 2 mm dip
+                         # (docs/defects.md, "Impacts in the live graph")

@@ -144,8 +144,9 @@ simulation:
   contact_model: linear             # linear (paper, tangent stiffness at P0) | hertz
   integrator: exact                 # exact (matrix exponential) | newmark (paper, α=0.25, δ=0.5)
   rail_reconstruction: quintic_spline  # quintic_spline | linear (the paper's hold)
-  # hertz: a step is retaken with finer sub-steps while its error estimate (the difference
-  # of the contact force between the two sub-step sizes it is taken with) exceeds this (N)
+  # hertz: an input interval is retaken with finer sub-steps while its error estimate (the
+  # difference of the contact force between the two sub-step sizes it is taken with) exceeds
+  # its share of this (N per output step: each of n intervals a step gets 1/n)
   hertz_tolerance_n: 50.0
   # a ramped live change of Ks3/Cs3 compiles the system at stages this far apart (s, ~2 ms
   # each, linear contact) and blends between neighbouring stages every step
@@ -160,13 +161,16 @@ simulation:
   segment_fade_in_s: 0.5
   absurd_static_deflection_m: 0.5   # loading warns when a suspension sags more than this
   # a step is flagged under_sampled (step record, /diagnostics WARN, analyze) within reach of
-  # a wheel's rail sample whose 4th difference |Δ⁴r| exceeds this (m): an impact (a dip, a
-  # flat) whose response the input rate cannot carry. Hertz contact, cosine dips 0.02-2 mm at
-  # 80 km/h against the same runs fed 10x the samples: the force error is ~0.17 % of P0 per
-  # µm of |Δ⁴r| (docs/accuracy.md, "Impacts"); 12 µm guards 2 % of P0, the default FRA class 5
-  # track at 1 kHz reaches 4.2 µm. The flag holds for under_sampled_hold_s after the sample:
-  # after a contact loss the two runs part for ~0.25 s (the bogie's response)
+  # a wheel's rail sample whose 4th difference |Δ⁴r| exceeds this (m) at one sample a step,
+  # x n^under_sampled_rate_exponent at n samples a step: an impact (a dip, a joint, a flat)
+  # whose response the input rate cannot carry. Hertz contact against the same runs fed 4-10x
+  # the samples (docs/accuracy.md, "Impacts"): at 1 sample a step the force error is ~0.17 %
+  # of P0 per µm of |Δ⁴r| on cosine dips at 80 km/h, so 12 µm guards 2 % of P0 (the default
+  # FRA class 5 track reaches 4.2 µm); at 10 samples a step joints and flats at 40-120 km/h
+  # up to 30 µm are within 1 % (12 µm x 10^0.4). The flag holds under_sampled_hold_s after
+  # the sample: after a contact loss the two runs part for ~0.25 s (the bogie's response)
   under_sampled_fourth_difference_m: 1.2e-5
+  under_sampled_rate_exponent: 0.4
   under_sampled_hold_s: 0.25
 
 # Named schemes: the settings above with these overrides (CLI --scheme, node parameter scheme).

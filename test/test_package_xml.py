@@ -13,7 +13,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 KEYS = {
-    'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+    'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'numba': 'python3-numba',
+    'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'rosbags': 'python3-rosbags-pip',
     'ruamel': 'python3-ruamel.yaml', 'tqdm': 'python3-tqdm', 'pytest': 'python3-pytest',
     'flake8': 'python3-flake8', 'pandas': 'python3-pandas',

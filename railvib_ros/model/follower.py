@@ -14,10 +14,12 @@ index goes on, and samples after an end begin a new segment.
 
 A step is flagged ``under_sampled`` where its input cannot carry the response it computes:
 within the reconstruction's reach of a wheel's rail sample whose 4th difference |Δ⁴r| exceeds
-``under_sampled_fourth_difference_m``, and ``under_sampled_hold_s`` after it (vehicle.yaml).
-|Δ⁴r| is the rail's content near the input's Nyquist rate (for a rail smooth on the sample
-spacing h it is h⁴·r''''): an impact (a dip, a flat) sampled too coarsely for its contact
-response. Fed the samples at the sub-step rate the same rail gives ~10⁻⁴ of it.
+``under_sampled_fourth_difference_m`` × n^``under_sampled_rate_exponent`` (n samples a step),
+and ``under_sampled_hold_s`` after it (vehicle.yaml). |Δ⁴r| is the rail's content near the
+input's Nyquist rate (h⁴·r'''' on a rail smooth on the sample spacing h, ~2h·Δs at a kink of
+slope change Δs): an impact (a dip, a joint, a flat) sampled too coarsely for its contact
+response. The same error needs a larger |Δ⁴r| at a higher rate, where the reconstruction's
+ringing lies further above the wheel's resonances.
 """
 from __future__ import annotations
 
@@ -75,7 +77,9 @@ class TrackFollower:
         self._fade_from = np.zeros(2)          # left, right height the fade starts from (m)
         # (bridged, starved, rough) per step pushed and not yet taken
         self._flags: collections.deque = collections.deque()
-        self._rough_limit_m = settings.under_sampled_fourth_difference_m
+        self._rough_limit_m = (settings.under_sampled_fourth_difference_m
+                               * simulator.input_samples_per_step
+                               ** settings.under_sampled_rate_exponent)
         self._hold_steps = int(round(settings.under_sampled_hold_s / settings.output_step_s))
         self._last_samples = np.zeros((0, len(WHEEL_NAMES)))  # the segment's last 4 (m)
         self._rough_ahead = 0                      # rough steps in _flags

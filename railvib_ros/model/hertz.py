@@ -12,14 +12,18 @@ ends (first-order hold). Its end value depends on the end state, which leaves 8 
 the hub displacements z, z = z_lin + F·g(δ0 + r − z), solved by Newton's method (Jacobian
 I + F·diag(P′ − k_H)). A wheel with δ ≤ 0 is off the rail and carries 0 N.
 
-That hold is second order in the sub-step τ. Every output step is therefore taken twice, with
-2^level and 2^(level+1) sub-steps per input interval, and the two end states are combined by
-Richardson extrapolation, x = x_fine + (x_fine − x_coarse)/3, which cancels the τ² term
-(Hairer, Nørsett & Wanner, Solving Ordinary Differential Equations I, §II.9). Their difference,
-as a contact force k_H·max|z_fine − z_coarse|, estimates the error: while it exceeds
-``tolerance_n`` the step is retaken two levels finer (up to 2^6 sub-steps), and the level falls
-back one per step when it does not — fine around loss of contact and impact, coarse in normal
-running, where g is small and the result is the linear model's to within g.
+That hold is second order in the sub-step τ. Every input interval is therefore taken twice,
+with 2^level and 2^(level+1) sub-steps, and the two end states are combined by Richardson
+extrapolation, x = x_fine + (x_fine − x_coarse)/3, which cancels the τ² term (Hairer, Nørsett
+& Wanner, Solving Ordinary Differential Equations I, §II.9). Their difference, as a contact
+force k_H·max|z_fine − z_coarse|, estimates the error: while it exceeds the interval's share
+of ``tolerance_n`` (per output step) the interval is retaken one level finer (the fine run the
+new coarse one; up to 2^6 sub-steps), and the next interval starts one level coarser where the
+estimate leaves room for the 4x that costs (it goes with τ²) — fine around loss of contact and
+impact, coarse in normal running, where g is small and the result is the linear model's to
+within g. Fed the stream at the sub-step rate (10 intervals a step) only the intervals of an
+impact's contact events are refined. The step runs compiled
+(:mod:`railvib_ros.model.hertz_substeps`).
 """
 from __future__ import annotations
 
@@ -27,18 +31,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
 from railvib_ros.errors import ConvergenceError
 from railvib_ros.model.assembly import SystemMatrices
+from railvib_ros.model.hertz_substeps import compile_step, take_step
 from railvib_ros.model.integrator import polynomial_hold_transition
 from railvib_ros.model.reconstruction import ReconstructionKernel
 
 __all__ = ['HertzStepper', 'HertzStep']
 
 MAX_LEVEL = 6                   # 64 sub-steps per input interval (15.6 µs at 1 kHz input)
-_NEWTON_TOLERANCE_M = 1e-11     # hub displacement residual: 15 mN of contact force
-_NEWTON_ITERATIONS = 50
 
 
 @dataclass(frozen=True)
@@ -52,13 +54,15 @@ class HertzStep:
 
 
 @dataclass(frozen=True)
-class _Level:
-    # per sub-step j: [Φ | G_j | Γ_start] (2n × (2n + (degree + 1)·8 + 8)) on
-    # [q, q̇, rail polynomial of the interval, g at the sub-step start]
-    linear_step: np.ndarray     # (sub-steps, 2n, …)
-    from_end: np.ndarray        # (2n×8) from g at the sub-step end
-    end_powers: np.ndarray      # (sub-steps, degree + 1): s^p at each sub-step end
-    hub_from_end: np.ndarray    # F = S·from_end (8×8)
+class _Levels:
+    """The sub-step operators of every level, stacked as :func:`take_step` takes them."""
+
+    step_t: np.ndarray          # (levels, 2n + (degree + 1)·8 + 8, 2n + 8)
+    shifts: np.ndarray          # (sub-steps of all levels, degree + 1, degree + 1)
+    first_shift: np.ndarray     # level l's rows of shifts, end_powers: [l] to [l + 1]
+    end_powers: np.ndarray      # (sub-steps of all levels, degree + 1)
+    from_end: np.ndarray        # (levels, 2n, 8)
+    hub_from_end: np.ndarray    # (levels, 8, 8)
 
 
 class HertzStepper:
@@ -70,7 +74,8 @@ class HertzStepper:
         kernel: the rail reconstruction (its polynomial over each input interval).
         interval_s: one input interval (s).
         intervals: input intervals per output step.
-        tolerance_n: the error estimate (N of contact force) above which a step is refined.
+        tolerance_n: the error estimate (N of contact force) of an output step above which
+            its intervals are refined (each interval's share: tolerance_n / intervals).
     """
 
     def __init__(self, *, matrices: SystemMatrices, kernel: ReconstructionKernel,
@@ -83,48 +88,45 @@ class HertzStepper:
         self._k_h = matrices.contact.tangent_stiffness_n_per_m
         self._inverse_mass = 1.0 / np.diag(matrices.mass)
         selection = matrices.contact_selection
-        load = np.hstack([self._k_h * selection.T, selection.T])     # rail (8), g (8)
         # S over [q, q̇]: the hubs' displacements over the rail masses under them
-        self._selection = np.hstack([selection, np.zeros_like(selection)])
-        self._levels = [self._level(load, interval_s, level) for level in range(MAX_LEVEL + 1)]
-        self._level_now = 0
-        self._substeps = 0
-        self._identity = np.eye(selection.shape[0])
+        self._selection = np.ascontiguousarray(np.hstack([selection, np.zeros_like(selection)]))
+        self._levels = self._stacked_levels(interval_s)
+        contact = matrices.contact
+        self._contact_constants = np.array([
+            contact.coefficient_n_per_m1_5, contact.static_compression_m,
+            contact.static_load_n, self._k_h])
+        self._level_and_count = np.zeros(2, dtype=np.int64)   # the next level, sub-steps
+        compile_step()  # before the first step, not in it
 
-    def _level(self, load: np.ndarray, interval_s: float, level: int) -> _Level:
+    def _stacked_levels(self, interval_s: float) -> _Levels:
         m = self._matrices
-        count = 2 ** level
         degree = self._kernel.degree
-        transition, gammas = polynomial_hold_transition(
-            m.mass, m.stiffness, m.damping, load, interval_s / count, max(degree, 1))
         wheels = m.contact_selection.shape[0]
         dofs = m.dof_count
-        rail_gammas = gammas[:degree + 1, :2 * dofs, :wheels]    # (q, 2n, 8)
-        g_start = gammas[0, :2 * dofs, wheels:]
-        g_slope = gammas[1, :2 * dofs, wheels:]
-        # sub-step j of n covers s = (j + σ)/n: r = Σ_p u_p ((j + σ)/n)^p = Σ_q σ^q (T_j u)_q
+        load = np.hstack([self._k_h * m.contact_selection.T, m.contact_selection.T])  # r, g
         powers = np.arange(degree + 1)
-        from_rail = np.empty((count, 2 * dofs, (degree + 1) * wheels))
-        for index in range(count):
-            shift = np.array([[math.comb(p, q) * index ** (p - q) / count ** p if p >= q else 0.0
-                               for p in powers] for q in powers])               # T_j[q, p]
-            from_rail[index] = np.einsum('qsm,qp->spm', rail_gammas, shift).reshape(
-                2 * dofs, -1)
-        from_end = g_slope
-        phi = np.broadcast_to(transition[:2 * dofs, :2 * dofs],
-                              (count, 2 * dofs, 2 * dofs))
-        from_start = np.broadcast_to(g_start - g_slope, (count,) + g_start.shape)
-        return _Level(linear_step=np.ascontiguousarray(np.concatenate(
-                          [phi, from_rail, from_start], axis=2)),
-                      from_end=from_end,
-                      end_powers=((np.arange(1, count + 1) / count)[:, None] ** powers),
-                      hub_from_end=np.ascontiguousarray(self._selection @ from_end))
-
-    def remainder_n(self, compression_m: np.ndarray) -> np.ndarray:
-        """g(δ) = P(δ) − P0 − k_H(δ − δ0) (N)."""
-        contact = self._contact
-        return (contact.force_n(compression_m) - contact.static_load_n
-                - self._k_h * (compression_m - contact.static_compression_m))
+        step_t, shifts, end_powers, from_end = [], [], [], []
+        for level in range(MAX_LEVEL + 1):
+            count = 2 ** level
+            transition, gammas = polynomial_hold_transition(
+                m.mass, m.stiffness, m.damping, load, interval_s / count, max(degree, 1))
+            rail_gammas = gammas[:degree + 1, :2 * dofs, :wheels]    # (q, 2n, 8)
+            g_start = gammas[0, :2 * dofs, wheels:]
+            g_slope = gammas[1, :2 * dofs, wheels:]
+            # sub-step j of n covers s = (j + σ)/n: r = Σ_p u_p ((j + σ)/n)^p = Σ_q σ^q (T_j u)_q
+            shifts += [[[math.comb(p, q) * index ** (p - q) / count ** p if p >= q else 0.0
+                         for p in powers] for q in powers] for index in range(count)]
+            end_powers.append((np.arange(1, count + 1) / count)[:, None] ** powers)
+            linear_step = np.hstack([transition[:2 * dofs, :2 * dofs],
+                                     rail_gammas.transpose(1, 0, 2).reshape(2 * dofs, -1),
+                                     g_start - g_slope])
+            step_t.append(np.vstack([linear_step, self._selection @ linear_step]).T)
+            from_end.append(g_slope)
+        return _Levels(step_t=np.ascontiguousarray(step_t), shifts=np.array(shifts),
+                       first_shift=2 ** np.arange(MAX_LEVEL + 2) - 1,
+                       end_powers=np.ascontiguousarray(np.vstack(end_powers)),
+                       from_end=np.ascontiguousarray(from_end),
+                       hub_from_end=np.ascontiguousarray(self._selection @ np.array(from_end)))
 
     def step(self, state: np.ndarray, start_rail_m: np.ndarray,
              window: np.ndarray) -> HertzStep:
@@ -134,23 +136,23 @@ class HertzStepper:
             state: [q, q̇, q̈] at the step start.
             start_rail_m: the rail heights at the step start (8, m).
             window: the step's rail samples (window × 8).
+
+        Raises:
+            ConvergenceError: Newton's method did not converge in a sub-step.
         """
         coefficients = self._kernel.coefficients.T                   # (degree + 1, window)
-        polynomials = [coefficients @ window[index:index + self._kernel.window]
-                       for index in range(self._intervals)]
+        polynomials = np.array([coefficients @ window[index:index + self._kernel.window]
+                                for index in range(self._intervals)])
         dofs = self._matrices.dof_count
-        start = state[:2 * dofs]
-        level = self._level_now
-        while True:
-            coarse, coarse_count = self._run(level, start, start_rail_m, polynomials)
-            fine, fine_count = self._run(level + 1, start, start_rail_m, polynomials)
-            self._substeps += coarse_count + fine_count
-            estimate_n = self._k_h * float(np.abs(self._selection @ (fine - coarse)).max())
-            if estimate_n <= self._tolerance_n or level + 1 == MAX_LEVEL:
-                break
-            level = min(level + 2, MAX_LEVEL - 1)
-        self._level_now = max(level - 1, 0)
-        x = fine + (fine - coarse) / 3.0
+        levels = self._levels
+        x = take_step(levels.step_t, levels.shifts, levels.first_shift, levels.end_powers,
+                      levels.from_end, levels.hub_from_end, self._selection, polynomials,
+                      np.ascontiguousarray(state[:2 * dofs]),
+                      np.ascontiguousarray(start_rail_m, dtype=float),
+                      self._contact_constants, self._tolerance_n / self._intervals,
+                      self._level_and_count)
+        if np.isnan(x[0]):
+            raise ConvergenceError('Hertz contact: Newton did not converge')
         end_rail = polynomials[-1].sum(axis=0)                      # r at s = 1
         compression = self._contact.static_compression_m + end_rail - self._selection @ x
         force = self._contact.force_n(compression)
@@ -162,49 +164,7 @@ class HertzStepper:
                          lost=compression <= 0.0, rail_m=end_rail)
 
     def take_substep_count(self) -> int:
-        """Sub-steps taken since the last call (both runs of every step)."""
-        count, self._substeps = self._substeps, 0
+        """Sub-steps taken since the last call (both runs of every interval)."""
+        count = int(self._level_and_count[1])
+        self._level_and_count[1] = 0
         return count
-
-    def _run(self, level_index: int, start: np.ndarray, start_rail_m: np.ndarray,
-             polynomials: list[np.ndarray]) -> tuple[np.ndarray, int]:
-        """[q, q̇] at the step end with 2^level sub-steps per interval, and their count."""
-        level = self._levels[level_index]
-        contact = self._contact
-        coefficient = contact.coefficient_n_per_m1_5
-        offset0 = contact.static_compression_m
-        static_load = contact.static_load_n
-        k_h = self._k_h
-        selection = self._selection
-        dofs = self._matrices.dof_count
-        identity = self._identity
-        flat_size = polynomials[0].size
-        operand = np.empty(2 * dofs + flat_size + identity.shape[0])
-        x = start
-        operand[2 * dofs + flat_size:] = self.remainder_n(offset0 + start_rail_m - selection @ x)
-        substeps = level.linear_step.shape[0]
-        for polynomial in polynomials:
-            operand[2 * dofs:2 * dofs + flat_size] = polynomial.ravel()
-            ends = offset0 + level.end_powers @ polynomial               # δ0 + r at the ends
-            for index in range(substeps):
-                operand[:2 * dofs] = x
-                linear = level.linear_step[index] @ operand
-                hub_linear = selection @ linear
-                remainder = operand[2 * dofs + flat_size:]
-                hub = hub_linear + level.hub_from_end @ remainder
-                offset = ends[index]
-                for _ in range(_NEWTON_ITERATIONS):
-                    compression = offset - hub
-                    root = np.sqrt(np.maximum(compression, 0.0))
-                    remainder = (coefficient * np.maximum(compression, 0.0) * root - static_load
-                                 - k_h * (compression - offset0))
-                    residual = hub - hub_linear - level.hub_from_end @ remainder
-                    if np.abs(residual).max() < _NEWTON_TOLERANCE_M:
-                        break
-                    jacobian = identity + level.hub_from_end * (1.5 * coefficient * root - k_h)
-                    hub = hub - dgesv(jacobian, residual)[2]
-                else:
-                    raise ConvergenceError('Hertz contact: Newton did not converge')
-                x = linear + level.from_end @ remainder
-                operand[2 * dofs + flat_size:] = remainder
-        return x, len(polynomials) * substeps

@@ -140,7 +140,9 @@ class SimulationSettings:
     absurd_static_deflection_m: float
     under_sampled_fourth_difference_m: float
     """A step is flagged ``under_sampled`` near a wheel's rail sample whose 4th difference
-    exceeds this (m): content near the input's Nyquist rate the reconstruction cannot carry."""
+    exceeds this (m) at one sample a step, × samples a step ** the exponent below: content
+    near the input's Nyquist rate the reconstruction cannot carry."""
+    under_sampled_rate_exponent: float
     under_sampled_hold_s: float
     """... and for this long after it (s): the response to the mis-resolved impact."""
 
@@ -209,5 +211,6 @@ SIMULATION_SCHEMA: dict[str, Field] = {
     'segment_fade_in_s': Field(float, in_range(0.0, 10.0)),
     'absurd_static_deflection_m': Field(float, positive),
     'under_sampled_fourth_difference_m': Field(float, positive),
+    'under_sampled_rate_exponent': Field(float, in_range(0.0, 4.0)),
     'under_sampled_hold_s': Field(float, in_range(0.0, 10.0)),
 }

@@ -223,6 +223,7 @@ def _settings(values: object, source: str) -> SimulationSettings:
         segment_fade_in_s=raw['segment_fade_in_s'],
         absurd_static_deflection_m=raw['absurd_static_deflection_m'],
         under_sampled_fourth_difference_m=raw['under_sampled_fourth_difference_m'],
+        under_sampled_rate_exponent=raw['under_sampled_rate_exponent'],
         under_sampled_hold_s=raw['under_sampled_hold_s'])
 
 

@@ -200,6 +200,10 @@ LAUNCH_SCHEMA = {
     'bag_path': Field(str, description='bag directory ("" = rosbag2_<UTC time> in the cwd)'),
     'use_sim_time': Field(bool, description='every node on /clock, published by car 1'),
     'params_file': Field(str, description='node parameters ("" = config/nodes.yaml)'),
+    'impacts': Field(bool, description='Hertz contact fed the stream at the sub-step rate: '
+                     'impacts (joints, dips, flats) as the track gives them'),
+    'impact_substeps': Field(int, in_range(2, 100), 'impacts: sub-steps a step, each fed its '
+                             'own sample'),
 }
 """The arguments of a run (``launch/railvib.launch.py``; defaults in ``config/launch.yaml``)."""
 
@@ -284,23 +288,35 @@ def full_run(**arguments: Any) -> list[LaunchedNode]:
                                     for topic in (STEP_TOPIC, STEP_LAYOUT_TOPIC,
                                                   IRREGULARITY_TOPIC)]
         nodes.append(LaunchedNode(name=RECORDER_NODE, namespace=root, parameters=parameters))
+    impacts = _impact_parameters(values['impact_substeps']) if values['impacts'] else {}
     for index, car in enumerate(cars):
         clock = {'publish_clock': True} if use_sim_time and index == 0 else {}
         nodes.append(LaunchedNode(name=SIMULATOR_NODE, namespace=car, parameters={
-            'wait_for_nodes': [recorder] if record else [], **sim_time, **clock}))
+            'wait_for_nodes': [recorder] if record else [], **sim_time, **clock,
+            **impacts.get(SIMULATOR_NODE, {})}))
         start = {'start_position_m': -index * values['car_spacing_m']} if index else {}
         nodes.append(LaunchedNode(name=TRACK_NODE, namespace=car, parameters={
             'wait_for_nodes': [SIMULATOR_NODE] + ([recorder] if record else []),
-            **start, **sim_time}))
+            **start, **sim_time, **impacts.get(TRACK_NODE, {})}))
     return nodes
 
 
-def full_run_parameters() -> dict[str, dict[str, Any]]:
+def _impact_parameters(substeps: int) -> dict[str, dict[str, Any]]:
+    """Node overrides of ``impacts``: Hertz contact over ``substeps`` sub-steps a step, each
+    fed its own sample; the stream's messages as long in time as at 1 sample a step."""
+    step_s = load_yaml(config_path('vehicle.yaml'))['simulation']['output_step_s']
+    chunk = load_yaml(parameters_file())[TRACK_NODE]['ros__parameters']['chunk_samples']
+    return {SIMULATOR_NODE: {'scheme': 'hertz', 'substeps': substeps,
+                             'input_samples_per_step': substeps},
+            TRACK_NODE: {'sample_rate_hz': substeps / step_s, 'chunk_samples': chunk * substeps}}
+
+
+def full_run_parameters(**arguments: Any) -> dict[str, dict[str, Any]]:
     """Overrides of ``nodes.yaml`` by node name for one vehicle with a recorder in the root
     namespace, as :func:`full_run` gives them (demo, benchmarks, tests that start the nodes
-    themselves, in their own order)."""
-    return {node.name: node.parameters
-            for node in full_run(namespace='', vehicles=1, record=True, bag_path='')}
+    themselves, in their own order); ``arguments``: more of :func:`full_run`'s (``impacts``)."""
+    return {node.name: node.parameters for node in full_run(
+        **{'namespace': '', 'vehicles': 1, 'record': True, 'bag_path': '', **arguments})}
 
 
 def parameters_file() -> Path:

@@ -178,3 +178,61 @@ def test_the_default_track_at_1_khz_is_not_under_sampled():
     follower = _follower()
     followed = follower.push_steps([[[x, a, b, 0.0]] for x, a, b in zip(positions, left, right)])
     assert len(followed) > 4900 and not any(s.under_sampled for s in followed)
+
+
+def _followed_defect(per_step: int, speed_m_per_s: float, *, joint=None, flat=None,
+                     steps: int = 200) -> tuple[np.ndarray, np.ndarray, float]:
+    # Hertz contact over a dipped joint at 1 m or a flat first met 1 m in, per_step samples a
+    # step; the flat's start shifted by a sample so that it is met at the same time at every
+    # rate (distance rolled counts from the first sample, one sample interval in)
+    import dataclasses
+
+    config = load_vehicle_config()
+    params = config.preset('physical')
+    simulator = VehicleSimulator(params=params, settings=config.settings(
+        scheme='hertz', substeps=per_step), input_samples_per_step=per_step)
+    interval_m = speed_m_per_s * 1e-3 / per_step
+    flats = [dataclasses.replace(flat, start_m=flat.start_m - interval_m)] if flat else []
+    follower = TrackFollower(simulator, trailing_distances_m(params), wheel_flats=flats)
+    positions = interval_m * np.arange(1, steps * per_step + 1)
+    heights = joint.heights(positions) if joint else 0.0 * positions
+    rows = np.column_stack([positions, heights, heights, 0.0 * positions])
+    followed = follower.push_steps(rows.reshape(steps, per_step, 4).tolist()) + (
+        follower.finish_segment())
+    return (np.array([s.result.contact_force_n for s in followed]),
+            np.array([s.under_sampled for s in followed]),
+            simulator.matrices.contact.static_load_n)
+
+
+@pytest.mark.parametrize('case, speed_m_per_s, flagged', [
+    ('joint 4 mrad', 22.22, False),      # fra_class_6_joint's: 0.25 % of P0 off, |Δ⁴r| 17 µm
+    ('joint 10 mrad', 33.3, True),       # 3.2 % of P0 off, 37 µm
+    ('fresh flat 20 mm', 11.1, True),    # 5.3 % of P0 off, 44 µm
+    ('rounded flat 50 mm', 22.22, False),  # 0.45 % of P0 off (a smooth shape)
+])
+def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
+        case, speed_m_per_s, flagged):
+    # the stream at the sub-step rate against 40 samples a step (which the 10-sample runs
+    # approach as 4x the samples brings them 4-10x closer): a sharp kink still needs more
+    from railvib_ros.model.wheel_flats import WheelFlat
+    from railvib_ros.track.defects import DippedJoint
+
+    radius_m = load_vehicle_config().preset('physical').wheel_radius_m
+    defect = {
+        'joint 4 mrad': {'joint': DippedJoint(position_m=1.0, total_angle_rad=0.004,
+                                              length_m=1.0)},
+        'joint 10 mrad': {'joint': DippedJoint(position_m=1.0, total_angle_rad=0.01,
+                                               length_m=1.0)},
+        'fresh flat 20 mm': {'flat': WheelFlat(wheel='axle1_left', length_m=0.02,
+                                               wheel_radius_m=radius_m, start_m=1.0)},
+        'rounded flat 50 mm': {'flat': WheelFlat(wheel='axle1_left', length_m=0.05,
+                                                 wheel_radius_m=radius_m, start_m=1.0,
+                                                 shape='rounded')},
+    }[case]
+    force, marked, static_n = _followed_defect(10, speed_m_per_s, **defect)
+    finer, _, _ = _followed_defect(40, speed_m_per_s, **defect)
+    error_p0 = np.abs(force - finer).max(axis=1) / static_n
+    assert marked.any() == flagged, error_p0.max()
+    assert (error_p0.max() > 0.02) == flagged, error_p0.max()
+    if not flagged:
+        assert error_p0.max() < 0.01
