@@ -197,6 +197,39 @@ def test_lockstep_with_input_at_the_substep_rate(graph_runner, probe, offline):
     _no_tracebacks(graph_runner)
 
 
+def test_impacts_in_real_time_at_the_substep_rate_are_the_core_s_and_not_under_sampled(
+        graph_runner, probe, offline):
+    # the run of `impacts:=true` (Hertz contact, 10 sub-steps a step each fed a sample) over
+    # fra_class_6_joint's 4 mrad dipped joint at 90 m (every axle over it by 5 s), in real
+    # time: every step, the offline core's forces on the same stream, nothing flagged; the
+    # joint's impact is there (P1 ~1.9 P0 on the preset's roughness)
+    impacts = graph.full_run_parameters(impacts=True)
+    graph_runner.start(SIM, parameters={'pacing': 'realtime', **impacts[SIM],
+                                        'wait_for_nodes': []})
+    probe.wait_connected()
+    duration_s, per_step = 5.5, impacts[SIM]['input_samples_per_step']
+    graph_runner.start(TRACK, parameters={**impacts[TRACK], 'wait_for_nodes': [SIM],
+                                          'track_preset': 'fra_class_6_joint',
+                                          'duration_s': duration_s})
+    steps = int(round(duration_s * 1000))
+    probe.wait_until(lambda: len(probe.steps) >= steps, timeout_s=60.0,
+                     describe=lambda: f'{len(probe.steps)} steps: {probe.statuses[-1:]}')
+    probe.wait(0.3)
+    assert graph_runner.stop() == {SIM: 0, TRACK: 0}
+    _no_tracebacks(graph_runner)
+    records = decode_records(probe.records())
+    np.testing.assert_array_equal(records.step_index, np.arange(1, steps + 1))
+    assert not records.under_sampled.any()
+    reference = offline(sample_count=steps * per_step, track_preset='fra_class_6_joint',
+                        substeps=per_step, chunk_samples=impacts[TRACK]['chunk_samples'],
+                        scheme='hertz')
+    scale = np.abs(reference.contact_force_n).max()
+    np.testing.assert_allclose(records.contact_force_n, reference.contact_force_n, rtol=0,
+                               atol=1e-9 * scale)
+    joint = slice(4000, 5100)
+    assert records.contact_force_n[joint].max() > 1.5 * records.contact_force_n[:3000].mean()
+
+
 def test_typed_topics_are_published_while_subscribed_with_every_step_from_then(
         graph_runner, probe):
     from geometry_msgs.msg import AccelStamped

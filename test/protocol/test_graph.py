@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import pytest
+import yaml
 
 from railvib_ros.protocol import graph
 from railvib_ros.errors import ConfigError
@@ -54,6 +55,27 @@ def test_a_recorded_train_records_every_car_in_one_bag():
         'car1/railvib/vehicle/step', 'car1/railvib/vehicle/step_layout',
         'car1/railvib/track/irregularity', 'car2/railvib/vehicle/step',
         'car2/railvib/vehicle/step_layout', 'car2/railvib/track/irregularity']
+
+
+def test_impacts_feed_hertz_contact_a_sample_per_sub_step_in_messages_as_long():
+    # impacts:=true: the stream at impact_substeps x the 1 kHz step rate, each message the
+    # same 50 ms of track as at 1 sample a step (config/nodes.yaml's chunk_samples)
+    nodes = graph.full_run(impacts=True, impact_substeps=10, vehicles=2)
+    chunk = yaml.safe_load(graph.parameters_file().read_text())[TRACK]['ros__parameters'][
+        'chunk_samples']
+    for node in nodes:
+        if node.name == SIM:
+            assert {k: node.parameters[k] for k in ('scheme', 'substeps',
+                                                    'input_samples_per_step')} == {
+                'scheme': 'hertz', 'substeps': 10, 'input_samples_per_step': 10}
+        if node.name == TRACK:
+            assert node.parameters['sample_rate_hz'] == 10000.0
+            assert node.parameters['chunk_samples'] == 10 * chunk
+    assert graph.launch_arguments({'impacts': 'true'})['impacts'] is True
+    assert graph.launch_defaults()['impacts'] is False
+    plain = graph.full_run()
+    assert all('substeps' not in n.parameters and 'sample_rate_hz' not in n.parameters
+               for n in plain)
 
 
 def test_unknown_run_arguments_are_refused():
