@@ -22,8 +22,9 @@ Cases (``--cases``, comma-separated):
   the path before the recorder took the step records in batches (the default).
 - ``-impacts`` after either (``rt-impacts``): the run of ``impacts:=true`` (Hertz contact,
   10 sub-steps a step, each fed its own sample: the stream at 10 kHz) on the track preset
-  ``fra_class_6_joint`` (a 4 mrad dipped joint at 90 m: the axles cross it 4-5 s into the
-  stream; ``--seconds 10`` covers them). Also reported for every case: the steps flagged
+  ``fra_class_6_joint`` (a 4 mrad dipped joint at 90 m) with a deep dip added (2 mm over
+  0.3 m at 70 m: the wheels lose contact, re-contact at ~7 P0); the axles cross them 3-5 s
+  into the stream (``--seconds 10`` covers them). Also reported for every case: the steps flagged
   ``under_sampled``, the steps a wheel was off the rail, the largest contact force.
 
 Measured per case: step rate (step-index span / receive-time span of the fed steps in the bag),
@@ -203,9 +204,12 @@ class Case:
         return defaults['unpaced_chunk_samples' if self.rate_scale == 0 else 'chunk_samples']
 
     @property
-    def track_preset(self) -> dict[str, str]:
-        """The generator's track preset: the default, or the dipped joint for impacts."""
-        return {'track_preset': 'fra_class_6_joint'} if self.impacts else {}
+    def track_preset(self) -> dict[str, Any]:
+        """The generator's track preset: the default, or for impacts the preset's dipped
+        joint and a deep dip before it (reference.CosineDip's: 2 mm over 0.3 m at 70 m; the
+        wheels lose contact, re-contact at ~7 P0)."""
+        return {'track_preset': 'fra_class_6_joint', 'defects': [
+            'dip position_m=70 depth_m=0.002 length_m=0.3']} if self.impacts else {}
 
     @property
     def samples(self) -> int:
