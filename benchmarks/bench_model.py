@@ -204,7 +204,7 @@ def blas_threads(params, base) -> None:
         return simulator
 
     def unlimited(simulator):  # the whole-run path without run()'s own BLAS limit
-        simulator._run(rail, flush=True, whole=True)
+        simulator._run(rail, flush=True)
 
     threads = os.cpu_count() or 1
     cases = {}

@@ -38,5 +38,5 @@ equal_within_fraction: 0.05
 # this allows; the stiffest Ks3 of the grid is the rigid wheel they are compared with
 max_layer_compression_m: 1.5e-3
 # linear: all Ks3 of a point at once (fast; contact loss from the linear law); hertz: each run
-# on its own with Hertz contact (real loss of contact; ~400x slower at 10 kHz input)
+# on its own with Hertz contact (real loss of contact; ~60x slower at 10 kHz input)
 contact_model: linear

@@ -8,16 +8,19 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from railvib_ros.model.assembly import assemble, dof_names, DOF_INDEX, HUB_DOFS, SystemMatrices
 from railvib_ros.model.filterbank import modal_filter_bank, ModalFilterBank
-from railvib_ros.model.hertz import HertzStepper
 from railvib_ros.model.integrator import linear_propagator, LinearPropagator, WHEEL_COUNT
 from railvib_ros.model.outputs import FLOOR_POINT_NAMES
 from railvib_ros.model.parameters import ContactModel, SimulationSettings, VehicleParameters
 from railvib_ros.model.reconstruction import ReconstructionKernel
+
+if TYPE_CHECKING:
+    from railvib_ros.model.hertz import HertzStepper
 
 __all__ = ['compile_model', 'CompiledModel', 'floor_point_map', 'linear_filter_bank',
            'linear_output_matrix', 'output_layout', 'OutputLayout']
@@ -116,6 +119,9 @@ def compile_model(params: VehicleParameters, settings: SimulationSettings,
                                    kernel=kernel, input_samples_per_step=input_samples_per_step)
         return CompiledModel(params=params, matrices=matrices, hertz=None,
                              output_matrix=linear_output_matrix(params, matrices, linear))
+    # numba (its compiled step) loads only for Hertz contact: 0.4 s off every other start
+    from railvib_ros.model.hertz import HertzStepper
+
     hertz = HertzStepper(matrices=matrices, kernel=kernel,
                          interval_s=settings.output_step_s / input_samples_per_step,
                          intervals=input_samples_per_step, tolerance_n=settings.hertz_tolerance_n)
