@@ -70,7 +70,7 @@ def run_publisher(seconds: float, typed: bool, hybrid: bool) -> None:
         wait_for_subscribers(publisher, 1, timeout_s=20.0)
     time.sleep(0.5)
     step = Float64MultiArray()
-    step.layout.dim = [MultiArrayDimension(label=step_record.LEGACY_FIELDS_LABEL,
+    step.layout.dim = [MultiArrayDimension(label=step_record.LAYOUT_LABEL,
                                            size=step_record.FIELD_COUNT,
                                            stride=step_record.FIELD_COUNT)]
     for _, msg, wheel in typed_pubs:

@@ -189,10 +189,10 @@ class Case:
     track_s: float
     record_typed: bool
     per_step_records: bool
-    impacts: bool = False
-    """The run of ``impacts:=true`` over a dipped joint (``-impacts``)."""
     """The recorder takes the step topic's own messages and the simulator publishes no batches
     (``-steps``: the path before the recorder took the batches)."""
+    impacts: bool = False
+    """The run of ``impacts:=true`` over a dip and a dipped joint (``-impacts``)."""
 
     @property
     def chunk_samples(self) -> int:

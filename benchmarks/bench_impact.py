@@ -57,10 +57,7 @@ def flagged_steps(config, params, dip: CosineDip) -> int:
     """Steps the follower flags ``under_sampled`` on the dip fed 1 sample a step."""
     simulator = VehicleSimulator(params=params, settings=config.settings(scheme='hertz'))
     follower = TrackFollower(simulator, trailing_distances_m(params))
-    positions = dip.speed_m_per_s * 1e-3 * np.arange(1, STEPS + 1)
-    left = dip.left_m(positions)
-    rows = np.column_stack([positions, left, dip.right_fraction * left, 0.0 * left])
-    steps = follower.push_steps([[row] for row in rows.tolist()]) + follower.finish_segment()
+    steps = follower.push_steps(dip.front_axle_rows(STEPS).tolist()) + follower.finish_segment()
     return sum(step.under_sampled for step in steps)
 
 
@@ -91,16 +88,17 @@ def main() -> int:
     static_n = matrices.contact.static_load_n
     compared = slice(0, STEPS - 10)
     impact = slice(LEVEL_STEPS, STEPS)
-    print(f'{"per step (µs)":42s} {"median":>8s} {"p99":>8s} {"worst":>8s} {"sub-steps":>10s}')
+    print(f'{"per step (µs)":42s} {"median":>8s} {"p99":>8s} {"worst":>8s} '
+          f'{"sub-steps a step (run)":>22s}')
     for name, (_, per_step) in cases.items():
         # the level rail before the dip at 10 kHz (at 1 kHz those pushes wait for look-ahead)
         parts = [(impact, 'through the dip')] + (
             [(slice(1, LEVEL_STEPS), 'level rail')] if per_step > 1 else [])
         for part, label in parts:
             values = best[name][part] * 1e6
-            count = f'{substeps[name] / STEPS:.0f}' if part is impact else ''
+            count = f'{substeps[name] / STEPS:.0f}' if part is impact else ''  # whole run
             print(f'{f"{name}, {label}":42s} {np.median(values):8.0f} '
-                  f'{np.percentile(values, 99):8.0f} {values.max():8.0f} {count:>10s}')
+                  f'{np.percentile(values, 99):8.0f} {values.max():8.0f} {count:>22s}')
     ratio = np.median(best['hertz'][impact]) / np.median(best['linear'][impact])
     print(f'Hertz / linear at 10 kHz through the dip (median): {ratio:.1f}x; worst Hertz step '
           f'{best["hertz"][impact].max() * 1e3:.2f} ms')

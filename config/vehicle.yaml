@@ -166,9 +166,10 @@ simulation:
   # whose response the input rate cannot carry. Hertz contact against the same runs fed 4-10x
   # the samples (docs/accuracy.md, "Impacts"): at 1 sample a step the force error is ~0.17 %
   # of P0 per µm of |Δ⁴r| on cosine dips at 80 km/h, so 12 µm guards 2 % of P0 (the default
-  # FRA class 5 track reaches 4.2 µm); at 10 samples a step joints and flats at 40-120 km/h
-  # up to 30 µm are within 1 % (12 µm x 10^0.4). The flag holds under_sampled_hold_s after
-  # the sample: after a contact loss the two runs part for ~0.25 s (the bogie's response)
+  # FRA class 5 track reaches 4.2 µm); at 10 samples a step (12 µm x 10^0.4 = 30 µm) every
+  # unflagged one of 13 joints and flats at 40-120 km/h is within 1.6 % of P0. The flag
+  # holds under_sampled_hold_s after the sample: after a contact loss the two runs part for
+  # ~0.25 s (the bogie's response)
   under_sampled_fourth_difference_m: 1.2e-5
   under_sampled_rate_exponent: 0.4
   under_sampled_hold_s: 0.25

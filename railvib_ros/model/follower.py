@@ -24,6 +24,7 @@ ringing lies further above the wheel's resonances.
 from __future__ import annotations
 
 import collections
+import itertools
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -80,9 +81,15 @@ class TrackFollower:
         self._rough_limit_m = (settings.under_sampled_fourth_difference_m
                                * simulator.input_samples_per_step
                                ** settings.under_sampled_rate_exponent)
-        self._hold_steps = int(round(settings.under_sampled_hold_s / settings.output_step_s))
+        per_step = simulator.input_samples_per_step
+        # a rough sample reaches back over the reconstruction's history (the hold covers it)
+        # and ahead over its look-ahead: the steps still pending when it is pushed, however
+        # the steps come (one by one, or a tick's at once)
+        self._hold_steps = max(int(round(settings.under_sampled_hold_s
+                                         / settings.output_step_s)),
+                               -(-self._kernel.history // per_step))
+        self._reach_ahead = simulator.lookahead_steps
         self._last_samples = np.zeros((0, len(WHEEL_NAMES)))  # the segment's last 4 (m)
-        self._rough_ahead = 0                      # rough steps in _flags
         self._since_rough = self._hold_steps + 1   # steps taken since the last rough one
 
     @property
@@ -138,7 +145,6 @@ class TrackFollower:
             self._simulator.restart_on_rail(heights[0, 0])
         bridged: np.ndarray = np.any(rows[:, 3].reshape(-1, per_step) != 0.0, axis=1)
         rough = self._rough_steps(heights)
-        self._rough_ahead += int(rough.sum())
         self._flags.extend((bool(flag), starved and index == 0, bool(rough[index]))
                            for index, flag in enumerate(bridged))
         simulator = self._simulator
@@ -178,20 +184,15 @@ class TrackFollower:
         self._flags.clear()
         self._buffer = None
         self._last_samples = self._last_samples[:0]
-        self._rough_ahead = 0
         self._since_rough = self._hold_steps + 1
         return steps
 
     def _followed(self, result: StepResult, *, bridged: bool = False) -> FollowedStep:
         """The step of ``result``, with the flags of the oldest step pushed and not taken."""
         was_bridged, starved, rough = self._flags.popleft()
-        if rough:
-            self._rough_ahead -= 1
-            self._since_rough = 0
-        else:
-            self._since_rough += 1
+        self._since_rough = 0 if rough else self._since_rough + 1
+        ahead = any(flags[2] for flags in itertools.islice(self._flags, self._reach_ahead))
         return FollowedStep(result=result, step_index=result.step_index,
                             segment=self._segment, bridged=bridged or was_bridged,
                             starved=starved,
-                            under_sampled=(self._rough_ahead > 0
-                                           or self._since_rough <= self._hold_steps))
+                            under_sampled=ahead or self._since_rough <= self._hold_steps)

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ['compile_step', 'NEWTON_ITERATIONS', 'NEWTON_TOLERANCE_M', 'take_step']
+__all__ = ['compile_step', 'take_step']
 
-NEWTON_TOLERANCE_M = 1e-11     # hub displacement residual: 15 mN of contact force
-NEWTON_ITERATIONS = 50
+_NEWTON_TOLERANCE_M = 1e-11    # hub displacement residual: 15 mN of contact force
+_NEWTON_ITERATIONS = 50
 
 
 @numba.njit(cache=True, nogil=True)
@@ -97,7 +97,7 @@ def _interval(step_t: np.ndarray, shifts: np.ndarray, end_powers: np.ndarray,
                 total += hub_from_end[wheel, k] * operand[state_size + flat_size + k]
             hub[wheel] = total
         converged = False
-        for _ in range(NEWTON_ITERATIONS):
+        for _ in range(_NEWTON_ITERATIONS):
             worst = 0.0
             for wheel in range(wheels):
                 compression = offset[wheel] - hub[wheel]
@@ -108,8 +108,9 @@ def _interval(step_t: np.ndarray, shifts: np.ndarray, end_powers: np.ndarray,
                 for k in range(wheels):
                     total -= hub_from_end[wheel, k] * remainder[k]
                 residual[wheel] = total
-                worst = max(worst, abs(total))
-            if worst < NEWTON_TOLERANCE_M:
+                if not abs(total) <= worst:   # NaN too: never "converged"
+                    worst = abs(total)
+            if worst < _NEWTON_TOLERANCE_M:
                 converged = True
                 break
             for wheel in range(wheels):

@@ -244,6 +244,14 @@ class CosineDip:
         return np.where(inside, -0.5 * self.depth_m * (
             1 - np.cos(2 * np.pi * along / self.length_m)), 0.0)
 
+    def front_axle_rows(self, steps: int, per_step: int = 1) -> np.ndarray:
+        """The stream's samples of the dip (steps, per_step, 4): position (m), left and right
+        rail (m), bridged flag (0), the first ``per_step``-th of a 1 ms step in."""
+        positions = self.speed_m_per_s * 1e-3 / per_step * np.arange(1, steps * per_step + 1)
+        left = self.left_m(positions)
+        rows = np.column_stack([positions, left, self.right_fraction * left, 0.0 * left])
+        return rows.reshape(steps, per_step, 4)
+
     def wheel_heights_m(self, params: VehicleParameters) -> Callable[[float], np.ndarray]:
         """The 8 wheels' rail at time t (s), continuous: each axle passes the dip later by its
         distance behind the front axle."""

@@ -303,7 +303,8 @@ def full_run(**arguments: Any) -> list[LaunchedNode]:
 
 def _impact_parameters(substeps: int) -> dict[str, dict[str, Any]]:
     """Node overrides of ``impacts``: Hertz contact over ``substeps`` sub-steps a step, each
-    fed its own sample; the stream's messages as long in time as at 1 sample a step."""
+    fed its own sample; the stream's messages as long in time as at 1 sample a step (the
+    package's nodes.yaml chunk_samples x substeps: overrides, so above a params file's)."""
     step_s = load_yaml(config_path('vehicle.yaml'))['simulation']['output_step_s']
     chunk = load_yaml(parameters_file())[TRACK_NODE]['ros__parameters']['chunk_samples']
     return {SIMULATOR_NODE: {'scheme': 'hertz', 'substeps': substeps,

@@ -36,7 +36,7 @@ _SIMULATOR_COUNTERS = (
     ('change_transients', WARN, 'live change with a transient'),
     ('refused_publishes', WARN, 'publishes refused by the middleware'),
     ('under_sampled_steps', WARN, 'steps under-sampled: an impact the input rate cannot carry '
-     '(stream at the sub-step rate: input_samples_per_step = substeps)'),
+     '(more input samples a step: docs/defects.md)'),
 )
 _CHUNK_LEVELS = {'malformed': ERROR, 'non_finite': ERROR, 'rate_mismatch': ERROR,
                  'implausible_rail': ERROR, 'overflow': ERROR,

@@ -106,7 +106,8 @@ def encode_record(result: StepResult, *, step_index: int, stiffness_n_per_m: flo
 def run_and_step_of(serialized: bytes) -> tuple[int, int]:
     """(run_id, step_index) of a CDR-serialised step record message, without deserialising
     it (the recorder's progress report): the data are the message's last FIELD_COUNT doubles.
-    A message of another layout gives values no simulator's run id matches."""
+    run_id is the last field of every layout; a message of an older layout (fewer fields: a
+    0.2 simulator in the graph) gives its sim_time_s as the step index."""
     order = '<' if serialized[1:2] == b'\x01' else '>'  # CDR_LE / CDR_BE encapsulation
     data_start = len(serialized) - 8 * FIELD_COUNT
     (step_index,) = struct.unpack_from(order + 'd', serialized, data_start + 8)

@@ -86,13 +86,17 @@ def wake_steps(tick_steps: int, batch_steps: int) -> int:
     return min(tick_steps, batch_steps or tick_steps)
 
 
-def under_sampled_warning(input_rate_hz: float) -> str:
-    """What the node says when steps are flagged ``under_sampled``, with the remedy."""
+def under_sampled_warning(samples_per_step: int, step_s: float) -> str:
+    """What the node says when steps are flagged ``under_sampled``, with the remedy for its
+    input rate (``samples_per_step`` a step of ``step_s``)."""
+    remedy = ('stream it at the sub-step rate: impacts:=true, or the generator\'s '
+              'sample_rate_hz 10x and the simulator\'s scheme hertz, substeps = '
+              'input_samples_per_step = 10' if samples_per_step == 1 else
+              'its kinks need more samples a step (impact_substeps), or railvib defect-check '
+              'offline')
     return (f'steps flagged under_sampled: an impact (a dip, a joint, a flat) the '
-            f'{input_rate_hz:g} Hz input cannot carry, contact forces may be off by more '
-            'than 2 % of P0; stream it at the sub-step rate: the generator\'s sample_rate_hz '
-            '10x, the simulator\'s substeps = input_samples_per_step = 10 (docs/defects.md, '
-            '"Impacts in the live graph")')
+            f'{samples_per_step / step_s:g} Hz input cannot carry, contact forces may be off '
+            f'by more than 2 % of P0; {remedy} (docs/defects.md, "Impacts in the live graph")')
 
 
 @dataclass
@@ -172,7 +176,7 @@ class SimulatorRuntime:
             max_catch_up_rate=pacing.max_catch_up_rate, now=clock_s, sleep=sleep)
         self._transients = TransientWatch(step_s=self._step_s)
         self._under_sampled_warning = under_sampled_warning(
-            self.simulator.input_samples_per_step / self._step_s)
+            self.simulator.input_samples_per_step, self._step_s)
         # compiled changes, from the parameter thread to the stepping thread, in order
         self._plans: queue.SimpleQueue = queue.SimpleQueue()
         self._target_params = self.simulator.params  # what the last accepted change asked for

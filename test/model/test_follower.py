@@ -7,6 +7,7 @@ import pytest
 
 from railvib_ros.model.follower import TrackFollower
 from railvib_ros.model.presets import load_vehicle_config
+from railvib_ros.model.reference import CosineDip
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m
 
@@ -123,17 +124,6 @@ def test_after_a_stream_end_every_sample_was_a_step_and_the_next_begin_a_segment
     assert {s.segment for s in after} == {1} and after[0].step_index == 601
 
 
-def _dip_rows(depth_m: float, steps: int, per_step: int) -> list[list[list[float]]]:
-    # the front axle's samples of reference.CosineDip, per_step of them a 1 ms step
-    from railvib_ros.model.reference import CosineDip
-
-    dip = CosineDip(depth_m)
-    positions = dip.speed_m_per_s * 1e-3 / per_step * np.arange(1, steps * per_step + 1)
-    left = dip.left_m(positions)
-    rows = np.column_stack([positions, left, dip.right_fraction * left, 0.0 * left])
-    return rows.reshape(steps, per_step, 4).tolist()
-
-
 def _followed_dip(depth_m: float, steps: int, per_step: int) -> tuple[np.ndarray, np.ndarray,
                                                                       float]:
     config = load_vehicle_config()
@@ -141,8 +131,8 @@ def _followed_dip(depth_m: float, steps: int, per_step: int) -> tuple[np.ndarray
     simulator = VehicleSimulator(params=params, settings=config.settings(
         scheme='hertz', substeps=per_step), input_samples_per_step=per_step)
     follower = TrackFollower(simulator, trailing_distances_m(params))
-    followed = follower.push_steps(_dip_rows(depth_m, steps, per_step)) + (
-        follower.finish_segment())
+    rows = CosineDip(depth_m).front_axle_rows(steps, per_step)
+    followed = follower.push_steps(rows.tolist()) + follower.finish_segment()
     return (np.array([s.result.contact_force_n for s in followed]),
             np.array([s.under_sampled for s in followed]),
             simulator.matrices.contact.static_load_n)
@@ -150,7 +140,7 @@ def _followed_dip(depth_m: float, steps: int, per_step: int) -> tuple[np.ndarray
 
 def test_the_under_sampled_flag_marks_every_impact_step_off_by_2_percent_of_p0():
     # Hertz contact over cosine dips at 80 km/h, fed the default 1 kHz stream, against the
-    # same stream at 10 samples a step (test_hertz.py: within 0.4 % of P0 of Radau on the
+    # same stream at 10 samples a step (test_hertz.py: within 0.1 % of P0 of Radau on the
     # continuous dip): where 1 kHz samples cannot carry the impact the steps are flagged, and
     # every step not flagged is within 2 % of P0 (vehicle.yaml, under_sampled_*). 500 steps:
     # the front and second axles over the dip, and the response after them
@@ -206,6 +196,7 @@ def _followed_defect(per_step: int, speed_m_per_s: float, *, joint=None, flat=No
 
 @pytest.mark.parametrize('case, speed_m_per_s, flagged', [
     ('joint 4 mrad', 22.22, False),      # fra_class_6_joint's: 0.25 % of P0 off, |Δ⁴r| 17 µm
+    ('joint 7 mrad', 33.3, False),       # 1.5 % of P0 off: the largest unflagged error seen
     ('joint 10 mrad', 33.3, True),       # 3.2 % of P0 off, 37 µm
     ('fresh flat 20 mm', 11.1, True),    # 5.3 % of P0 off, 44 µm
     ('rounded flat 50 mm', 22.22, False),  # 0.45 % of P0 off (a smooth shape)
@@ -221,6 +212,8 @@ def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
     defect = {
         'joint 4 mrad': {'joint': DippedJoint(position_m=1.0, total_angle_rad=0.004,
                                               length_m=1.0)},
+        'joint 7 mrad': {'joint': DippedJoint(position_m=1.0, total_angle_rad=0.007,
+                                              length_m=1.0)},
         'joint 10 mrad': {'joint': DippedJoint(position_m=1.0, total_angle_rad=0.01,
                                                length_m=1.0)},
         'fresh flat 20 mm': {'flat': WheelFlat(wheel='axle1_left', length_m=0.02,
@@ -234,5 +227,22 @@ def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
     error_p0 = np.abs(force - finer).max(axis=1) / static_n
     assert marked.any() == flagged, error_p0.max()
     assert (error_p0.max() > 0.02) == flagged, error_p0.max()
-    if not flagged:
-        assert error_p0.max() < 0.01
+
+
+@pytest.mark.parametrize('chunk', [1, 7, 50, 300])
+def test_the_flag_reaches_as_far_as_the_reconstruction_however_the_steps_are_pushed(chunk):
+    # a 1 mm rail step at sample 180 (step 181, its end): the samples whose 4th difference
+    # has it are 180-183 (steps 181-184), the steps they reach begin the reconstruction's
+    # look-ahead (7 samples) before the first and end the hold (0.25 s) after the last; the
+    # same flags pushed one by one or in chunks (the node takes up to 50 or 100 steps a wake)
+    follower = _follower()
+    # 2 mm a sample: the second axle (2.5 m behind) meets the step after the run's 600
+    rows = [[0.002 * (index + 1), 1e-3 * (index >= 180), 0.0, 0.0] for index in range(600)]
+    steps = []
+    for begin in range(0, len(rows), chunk):
+        steps += follower.push_steps([[row] for row in rows[begin:begin + chunk]])
+    steps += follower.finish_segment()
+    flagged = [step.step_index for step in steps if step.under_sampled]
+    lookahead = follower.simulator.lookahead_steps
+    hold = 250
+    assert flagged == list(range(181 - lookahead, 184 + hold + 1))

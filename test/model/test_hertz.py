@@ -42,7 +42,7 @@ def test_dip_against_an_implicit_ode_solver(physical, hertz_settings, depth_m, l
 def test_a_dip_fed_at_the_sub_step_rate_is_the_continuous_dip(physical, vehicle_config):
     # the impact the live graph can carry: the 2 mm dip (contact loss, ~7.6 P0 at re-contact)
     # fed 10 samples a step (input_samples_per_step = substeps = 10) against Radau on the
-    # continuous dip (no samples): measured 0.37 % of P0, hub RMS 0.03 %; fed 1 sample a step
+    # continuous dip (no samples): measured 0.09 % of P0, hub RMS 0.02 %; fed 1 sample a step
     # the same dip is 3.4 P0 and 45 % off (the flag: test_follower.py)
     from railvib_ros.model.reference import CosineDip
 
@@ -63,5 +63,6 @@ def test_a_dip_fed_at_the_sub_step_rate_is_the_continuous_dip(physical, vehicle_
     force_error = np.abs(result.contact_force_n[compared] - force[compared]).max() / static
     accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[compared]
                                    - accel[compared]) ** 2) / np.mean(accel[compared] ** 2))
-    assert force_error < 0.02 and accel_error < 0.01, (force_error, accel_error)
+    # the bound is 2 % of P0; held at 0.5 % so that a 5x regression shows
+    assert force_error < 0.005 and accel_error < 0.002, (force_error, accel_error)
     assert result.contact_lost[compared].any() and force.max() > 7 * static

@@ -21,7 +21,7 @@ N_CHUNKS = 30
 def step_message(k: int) -> Float64MultiArray:
     """Aggregated step message ``k``: field i holds k + i / 100."""
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=step_record.LEGACY_FIELDS_LABEL,
+    msg.layout.dim = [MultiArrayDimension(label=step_record.LAYOUT_LABEL,
                                           size=step_record.FIELD_COUNT,
                                           stride=step_record.FIELD_COUNT)]
     msg.data = [k + i / 100 for i in range(step_record.FIELD_COUNT)]

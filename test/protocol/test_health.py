@@ -40,7 +40,7 @@ def test_under_sampled_steps_warn_with_the_remedy():
     health = simulator_health(_grown(under_sampled_steps=250), before)
     assert health.level == WARN
     assert '250 steps under-sampled' in health.message
-    assert 'input_samples_per_step = substeps' in health.message
+    assert 'more input samples a step' in health.message
 
 
 def test_before_the_first_step_it_says_so():
