@@ -141,7 +141,8 @@ def write_bag_analysis(bag: Path | str, output_dir: Path, *, topic: str = STEP_T
         written.append(bag_time_history_figure(
             records.time_s, records.hub_acceleration_m_per_s2, records.contact_force_n,
             changes, records.stiffness_n_per_m, output_dir / 'analysis_time_history.png',
-            wheel_names=WHEEL_NAMES, title=f'{bag}: {topic}'))
+            wheel_names=WHEEL_NAMES, title=f'{bag}: {topic}',
+            under_sampled=records.under_sampled))
     return (_summary_lines(records, found, rows)
             + coverage_lines(records, streamed_track_s(bag, step_topic=topic), step_s)
             + [f'wrote {path}' for path in written])

@@ -135,17 +135,26 @@ def sweep_figures(result: SweepResult, directory: Path) -> dict[str, list[Path]]
 def bag_time_history_figure(time_s: np.ndarray, accel_m_per_s2: np.ndarray,
                             force_n: np.ndarray, change_times_s: Sequence[float],
                             stiffness_n_per_m: np.ndarray, path: Path, *,
-                            wheel_names: Sequence[str], title: str) -> Path:
-    """Hub accelerations and contact forces of a recorded run, Ks3 changes as dashed lines."""
+                            wheel_names: Sequence[str], title: str,
+                            under_sampled: np.ndarray | None = None) -> Path:
+    """Hub accelerations and contact forces of a recorded run, Ks3 changes as dashed lines,
+    the steps flagged ``under_sampled`` shaded."""
     figure, axes = plt.subplots(3, 1, figsize=(11, 7.5), sharex=True)
     for index, name in enumerate(wheel_names):
         axes[0].plot(time_s, accel_m_per_s2[:, index], lw=0.4, label=name)
         axes[1].plot(time_s, force_n[:, index] / 1e3, lw=0.4, label=name)
     axes[2].step(time_s, stiffness_n_per_m, where='post')
+    flagged = np.zeros(len(time_s), bool) if under_sampled is None else under_sampled
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flagged.astype(int), [0]])))
     for axis in axes:
         for change in change_times_s:
             axis.axvline(change, color='k', ls='--', lw=0.8)
+        for number, (start, stop) in enumerate(zip(edges[::2], edges[1::2])):
+            axis.axvspan(time_s[start], time_s[stop - 1], color='tab:red', alpha=0.12, lw=0,
+                         label='under-sampled' if number == 0 and axis is axes[1] else None)
         axis.grid(alpha=0.3)
+    if edges.size:
+        axes[1].legend(fontsize=6, loc='upper right')
     axes[0].set_ylabel('hub accel (m/s²)')
     axes[1].set_ylabel('contact force (kN)')
     axes[2].set_ylabel('Ks3 (N/m)')

@@ -102,12 +102,19 @@ def test_analyze_matches_offline_metrics(tmp_path, capsys) -> None:
 
 
 def test_analyze_marks_the_segments_with_under_sampled_steps(tmp_path, capsys) -> None:
-    rows = _offline_run()[0]
+    clean = _offline_run()[0]
+    rows = clean.copy()
     rows[CHANGE_STEP + 100:CHANGE_STEP + 350, STEP_FIELDS.index('under_sampled')] = 1.0
-    out = tmp_path / 'out'
+    out, out_clean = tmp_path / 'out', tmp_path / 'out_clean'
+    assert main([str(_write_mcap(tmp_path / 'clean', clean)), '--output-dir', str(out_clean),
+                 '--preset', 'physical']) == 0
+    capsys.readouterr()
     assert main([str(_write_mcap(tmp_path / 'bag', rows)), '--output-dir', str(out),
-                 '--no-figures', '--preset', 'physical']) == 0
+                 '--preset', 'physical']) == 0
     text = capsys.readouterr().out
+    # the figure shades the flagged steps: the same run's figure without them differs
+    figure = 'analysis_time_history.png'
+    assert (out / figure).read_bytes() != (out_clean / figure).read_bytes()
     assert '250 under-sampled step(s)' in text
     marked = [line.split()[0] for line in text.splitlines() if 'axle1_left' in line]
     assert marked == ['1', '2*'], text
