@@ -44,7 +44,8 @@ from railvib_ros.model.reconstruction import Reconstruction
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.compiled import linear_filter_bank
 from railvib_ros.model.reference import (
-    dip_wheel_samples, hertz_reference, hub_ringing_frequencies_hz, run_step_by_step,
+    dip_wheel_samples, errors_against, hertz_reference, hub_ringing_frequencies_hz,
+    run_step_by_step,
     smooth_rail_errors)
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
@@ -134,9 +135,8 @@ def hertz_cases(params, settings) -> None:
                                        settings.output_step_s)
         part = slice(0, steps - 10)
         static = simulator.matrices.contact.static_load_n
-        force_error = np.abs(result.contact_force_n[part] - force[part]).max() / static
-        accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[part] - accel[part]) ** 2)
-                              / np.mean(accel[part] ** 2))
+        force_error, accel_error = errors_against(result, accel, force, compared=part,
+                                                  static_load_n=static)
         lost = f'{int(result.contact_lost[part].sum())}/{int((force[part] <= 0).sum())}'
         print(f'{f"{depth * 1e3:g} mm dip, 0.3 m":28s} {100 * force_error:13.3f}% '
               f'{100 * accel_error:12.3f}% {lost:>22s} {cost:8.0f} '

@@ -20,7 +20,8 @@ from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['CosineDip', 'dip_wheel_samples', 'hertz_reference', 'hub_ringing_frequencies_hz',
+__all__ = ['CosineDip', 'dip_wheel_samples', 'errors_against', 'hertz_reference',
+           'hub_ringing_frequencies_hz',
            'MultiSineRail', 'ringing_frequencies_hz', 'run_step_by_step', 'smooth_rail_errors',
            'steady_state_motion', 'steady_state_response']
 
@@ -263,6 +264,18 @@ class CosineDip:
             return np.where(right, self.right_fraction * left, left)
 
         return at
+
+
+def errors_against(run: RunResult, accel_m_per_s2: np.ndarray, force_n: np.ndarray, *,
+                   compared: slice, static_load_n: float) -> tuple[float, float]:
+    """A run's largest contact-force error in P0 and its RMS hub-acceleration error relative
+    to the reference's RMS, against a reference's (N, 8) hub accelerations and contact
+    forces (:func:`hertz_reference`), over the ``compared`` steps."""
+    force_error = np.abs(run.contact_force_n[compared] - force_n[compared]).max()
+    accel_error = np.sqrt(np.mean((run.hub_acceleration_m_per_s2[compared]
+                                   - accel_m_per_s2[compared]) ** 2)
+                          / np.mean(accel_m_per_s2[compared] ** 2))
+    return float(force_error / static_load_n), float(accel_error)
 
 
 def dip_wheel_samples(params: VehicleParameters, rail: ReconstructionKernel, depth_m: float,

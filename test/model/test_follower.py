@@ -124,14 +124,15 @@ def test_after_a_stream_end_every_sample_was_a_step_and_the_next_begin_a_segment
     assert {s.segment for s in after} == {1} and after[0].step_index == 601
 
 
-def _followed_dip(depth_m: float, steps: int, per_step: int) -> tuple[np.ndarray, np.ndarray,
-                                                                      float]:
+def _followed_hertz(rows: np.ndarray, *, flats=()) -> tuple[np.ndarray, np.ndarray, float]:
+    """Hertz contact on the physical preset over stream ``rows`` (steps, per_step, 4), with
+    ``flats``: the contact forces, the under_sampled flags and P0."""
     config = load_vehicle_config()
     params = config.preset('physical')
+    per_step = rows.shape[1]
     simulator = VehicleSimulator(params=params, settings=config.settings(
         scheme='hertz', substeps=per_step), input_samples_per_step=per_step)
-    follower = TrackFollower(simulator, trailing_distances_m(params))
-    rows = CosineDip(depth_m).front_axle_rows(steps, per_step)
+    follower = TrackFollower(simulator, trailing_distances_m(params), wheel_flats=flats)
     followed = follower.push_steps(rows.tolist()) + follower.finish_segment()
     return (np.array([s.result.contact_force_n for s in followed]),
             np.array([s.under_sampled for s in followed]),
@@ -146,8 +147,8 @@ def test_the_under_sampled_flag_marks_every_impact_step_off_by_2_percent_of_p0()
     # the front and second axles over the dip, and the response after them
     steps = 500
     for depth_m, off_p0 in ((2e-3, 3.0), (0.5e-3, 0.05), (0.1e-3, 0.01)):
-        force, flagged, static_n = _followed_dip(depth_m, steps, 1)
-        truth, truth_flagged, _ = _followed_dip(depth_m, steps, 10)
+        force, flagged, static_n = _followed_hertz(CosineDip(depth_m).front_axle_rows(steps))
+        truth, truth_flagged, _ = _followed_hertz(CosineDip(depth_m).front_axle_rows(steps, 10))
         error_p0 = np.abs(force - truth).max(axis=1) / static_n
         assert error_p0.max() > off_p0, (depth_m, error_p0.max())  # the error guarded
         assert error_p0[~flagged].max() < 0.02, (depth_m, error_p0[~flagged].max())
@@ -172,26 +173,17 @@ def test_the_default_track_at_1_khz_is_not_under_sampled():
 
 def _followed_defect(per_step: int, speed_m_per_s: float, *, joint=None, flat=None,
                      steps: int = 200) -> tuple[np.ndarray, np.ndarray, float]:
-    # Hertz contact over a dipped joint at 1 m or a flat first met 1 m in, per_step samples a
-    # step; the flat's start shifted by a sample so that it is met at the same time at every
-    # rate (distance rolled counts from the first sample, one sample interval in)
+    # a dipped joint at 1 m or a flat first met 1 m in, per_step samples a step; the flat's
+    # start shifted by a sample so that it is met at the same time at every rate (distance
+    # rolled counts from the first sample, one sample interval in)
     import dataclasses
 
-    config = load_vehicle_config()
-    params = config.preset('physical')
-    simulator = VehicleSimulator(params=params, settings=config.settings(
-        scheme='hertz', substeps=per_step), input_samples_per_step=per_step)
     interval_m = speed_m_per_s * 1e-3 / per_step
-    flats = [dataclasses.replace(flat, start_m=flat.start_m - interval_m)] if flat else []
-    follower = TrackFollower(simulator, trailing_distances_m(params), wheel_flats=flats)
     positions = interval_m * np.arange(1, steps * per_step + 1)
     heights = joint.heights(positions) if joint else 0.0 * positions
     rows = np.column_stack([positions, heights, heights, 0.0 * positions])
-    followed = follower.push_steps(rows.reshape(steps, per_step, 4).tolist()) + (
-        follower.finish_segment())
-    return (np.array([s.result.contact_force_n for s in followed]),
-            np.array([s.under_sampled for s in followed]),
-            simulator.matrices.contact.static_load_n)
+    flats = [dataclasses.replace(flat, start_m=flat.start_m - interval_m)] if flat else []
+    return _followed_hertz(rows.reshape(steps, per_step, 4), flats=flats)
 
 
 @pytest.mark.parametrize('case, speed_m_per_s, flagged', [

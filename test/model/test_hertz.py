@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.model.reference import dip_wheel_samples, hertz_reference
+from railvib_ros.model.reference import dip_wheel_samples, errors_against, hertz_reference
 from railvib_ros.model.simulator import VehicleSimulator
 
 
@@ -27,9 +27,8 @@ def test_dip_against_an_implicit_ode_solver(physical, hertz_settings, depth_m, l
         hertz_settings.rail_reconstruction), wheels, hertz_settings.output_step_s)
     compared = slice(0, steps - 10)           # the run's end continues the rail: not compared
     static = simulator.matrices.contact.static_load_n
-    force_error = np.abs(result.contact_force_n[compared] - force[compared]).max() / static
-    accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[compared]
-                                   - accel[compared]) ** 2) / np.mean(accel[compared] ** 2))
+    force_error, accel_error = errors_against(result, accel, force, compared=compared,
+                                              static_load_n=static)
     assert force_error < 0.02 and accel_error < 0.01, (force_error, accel_error)
     lost_steps = result.contact_lost[compared].sum(axis=0)
     reference_lost = (force[compared] <= 0.0).sum(axis=0)
@@ -60,9 +59,8 @@ def test_a_dip_fed_at_the_sub_step_rate_is_the_continuous_dip(physical, vehicle_
                                    rail_m=dip.wheel_heights_m(physical))
     compared = slice(0, steps - 10)
     static = simulator.matrices.contact.static_load_n
-    force_error = np.abs(result.contact_force_n[compared] - force[compared]).max() / static
-    accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[compared]
-                                   - accel[compared]) ** 2) / np.mean(accel[compared] ** 2))
+    force_error, accel_error = errors_against(result, accel, force, compared=compared,
+                                              static_load_n=static)
     # the bound is 2 % of P0; held at 0.5 % so that a 5x regression shows
     assert force_error < 0.005 and accel_error < 0.002, (force_error, accel_error)
     assert result.contact_lost[compared].any() and force.max() > 7 * static

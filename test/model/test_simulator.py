@@ -12,7 +12,7 @@ from railvib_ros.model.batch import axle_rail_inputs
 from railvib_ros.model.parameters import ContactModel, Integrator
 from railvib_ros.model.reconstruction import kernel
 from railvib_ros.model.outputs import RunResult
-from railvib_ros.model.reference import hertz_reference, run_step_by_step
+from railvib_ros.model.reference import errors_against, hertz_reference, run_step_by_step
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 from railvib_ros.track.presets import load_track_config
@@ -314,9 +314,8 @@ def test_a_hertz_run_agrees_with_an_implicit_ode_solver(physical, hertz_settings
     compared = slice(0, 90)           # the run's end continues the rail: not compared
     static = simulator.matrices.contact.static_load_n
     assert np.abs(force[compared] - static).max() > 0.9 * static
-    force_error = np.abs(run.contact_force_n[compared] - force[compared]).max() / static
-    accel_error = np.sqrt(np.mean((run.hub_acceleration_m_per_s2[compared] - accel[compared]) ** 2)
-                          / np.mean(accel[compared] ** 2))
+    force_error, accel_error = errors_against(run, accel, force, compared=compared,
+                                              static_load_n=static)
     assert force_error < 2e-3 and accel_error < 2e-3, (force_error, accel_error)
     assert simulator.substeps_taken > len(rail)   # refined where the contact is nonlinear
 

@@ -12,7 +12,8 @@ from railvib_ros.errors import ConfigError, ParameterRangeError
 from railvib_ros.model.assembly import assemble, dof_names, DOF_COUNT, static_equilibrium
 from railvib_ros.model.presets import load_vehicle_config
 from railvib_ros.model.reconstruction import kernel
-from railvib_ros.model.reference import dip_wheel_samples, hertz_reference, run_step_by_step
+from railvib_ros.model.reference import (
+    dip_wheel_samples, errors_against, hertz_reference, run_step_by_step)
 from railvib_ros.model.simulator import VehicleSimulator
 from railvib_ros.model.track_support import rail_seats_per_wheel, static_stiffness_n_per_m
 
@@ -107,9 +108,8 @@ def test_hertz_on_a_track_support_against_an_implicit_ode_solver(vehicle_config,
     accel, force = hertz_reference(simulator.matrices, rail, wheels, settings.output_step_s)
     compared = slice(0, 120)
     static = simulator.matrices.contact.static_load_n
-    force_error = np.abs(result.contact_force_n[compared] - force[compared]).max() / static
-    accel_error = np.sqrt(np.mean((result.hub_acceleration_m_per_s2[compared]
-                                   - accel[compared]) ** 2) / np.mean(accel[compared] ** 2))
+    force_error, accel_error = errors_against(result, accel, force, compared=compared,
+                                              static_load_n=static)
     assert force_error < 0.02 and accel_error < 0.01, (force_error, accel_error)
     assert result.contact_lost[compared].any() and force.max() > 3 * static
 

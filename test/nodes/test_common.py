@@ -30,15 +30,20 @@ raise SystemExit(run_node(Broken))
 '''
 
 
+def _run_script(source: str) -> subprocess.CompletedProcess:
+    """Run a node script (``python -c``) in a leased ROS domain; its exit code and output."""
+    lease = allocate_domain_id()
+    try:
+        return subprocess.run([sys.executable, '-c', source], capture_output=True, text=True,
+                              timeout=60, env=graph_environment(lease.domain_id))
+    finally:
+        lease.release()
+
+
 @pytest.mark.graph
 def test_a_failed_worker_thread_stops_the_node_with_exit_1():
     # a node whose stepping thread died must not stay up looking alive
-    lease = allocate_domain_id()
-    try:
-        done = subprocess.run([sys.executable, '-c', BROKEN_WORKER], capture_output=True,
-                              text=True, timeout=60, env=graph_environment(lease.domain_id))
-    finally:
-        lease.release()
+    done = _run_script(BROKEN_WORKER)
     assert done.returncode == 1, done.stderr
     assert 'worker thread failed, shutting down: the step went wrong' in done.stderr
     assert 'ZeroDivisionError' in done.stderr  # the traceback, for whoever debugs it
@@ -77,12 +82,7 @@ def test_a_stop_signal_just_after_the_spin_ends_the_node_cleanly():
     # Ctrl-C to `ros2 launch` reaches each node twice (the terminal's, then launch's): a
     # second SIGINT just after the spin once raised KeyboardInterrupt there (a traceback, exit
     # -2, `ros2 launch` exit 1); rclpy's handler shuts the context down, Python's may not raise
-    lease = allocate_domain_id()
-    try:
-        done = subprocess.run([sys.executable, '-c', SIGNALLED_AGAIN], capture_output=True,
-                              text=True, timeout=60, env=graph_environment(lease.domain_id))
-    finally:
-        lease.release()
+    done = _run_script(SIGNALLED_AGAIN)
     assert done.returncode == 0, done.stderr
     assert 'Traceback' not in done.stderr, done.stderr
 
