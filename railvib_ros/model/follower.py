@@ -160,12 +160,16 @@ class TrackFollower:
     def _rough_steps(self, heights: np.ndarray) -> np.ndarray:
         """Per step of ``heights`` (steps, per_step, wheels; m): whether a sample's 4th
         difference (with the 4 before it in the segment) exceeds the limit on any wheel."""
-        samples = np.concatenate([self._last_samples, heights.reshape(-1, heights.shape[-1])])
+        samples = np.concatenate((self._last_samples, heights.reshape(-1, heights.shape[-1])))
         self._last_samples = samples[-4:]
-        fourth = np.zeros(len(heights) * heights.shape[1])
-        if len(samples) > 4:  # differences end at the newest sample of their five
-            fourth[len(fourth) - len(samples) + 4:] = np.abs(np.diff(samples, 4, axis=0)).max(1)
-        return np.any(fourth.reshape(len(heights), -1) > self._rough_limit_m, axis=1)
+        # each difference ends at the newest sample of its five (written out: np.diff's four
+        # passes cost the 1 kHz wake per step ~7 µs more)
+        fourth = np.abs(samples[4:] + samples[:-4] + 6.0 * samples[2:-2]
+                        - 4.0 * (samples[3:-1] + samples[1:-3]))
+        missing = heights.shape[0] * heights.shape[1] - len(fourth)  # a segment's first 4
+        if missing:
+            fourth = np.vstack((np.zeros((missing, fourth.shape[1])), fourth))
+        return fourth.reshape(len(heights), -1).max(axis=1) > self._rough_limit_m
 
     def _fade(self, rows: np.ndarray, per_step: int) -> None:
         """Raise the rail from the segment's first heights, step by step (in place)."""
