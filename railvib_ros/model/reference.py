@@ -8,21 +8,22 @@ And a run pushed step by step: the reference of the whole-run path.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 import scipy.integrate
 
-from railvib_ros.model.assembly import HUB_DOFS, SystemMatrices
+from railvib_ros.model.assembly import HUB_DOFS, SystemMatrices, WHEEL_NAMES
 from railvib_ros.model.outputs import RunResult
 from railvib_ros.model.parameters import SimulationSettings, VehicleParameters
 from railvib_ros.model.reconstruction import kernel, ReconstructionKernel
 from railvib_ros.model.simulator import VehicleSimulator
+from railvib_ros.model.wheel_flats import WheelFlat, wheel_flat_heights
 from railvib_ros.model.wheel_inputs import trailing_distances_m, wheel_inputs_from_samples
 
-__all__ = ['CosineDip', 'dip_wheel_samples', 'errors_against', 'hertz_reference',
-           'hub_ringing_frequencies_hz',
-           'MultiSineRail', 'ringing_frequencies_hz', 'run_step_by_step', 'smooth_rail_errors',
+__all__ = ['continuous_wheel_rail', 'CosineDip', 'dip_wheel_samples', 'errors_against',
+           'hertz_reference', 'hub_ringing_frequencies_hz', 'MultiSineRail',
+           'ringing_frequencies_hz', 'run_step_by_step', 'smooth_rail_errors',
            'steady_state_motion', 'steady_state_response']
 
 
@@ -254,16 +255,31 @@ class CosineDip:
         return rows.reshape(steps, per_step, 4)
 
     def wheel_heights_m(self, params: VehicleParameters) -> Callable[[float], np.ndarray]:
-        """The 8 wheels' rail at time t (s), continuous: each axle passes the dip later by its
-        distance behind the front axle."""
-        positions = -np.repeat(trailing_distances_m(params), 2)
-        right = np.tile([0.0, 1.0], len(positions) // 2).astype(bool)
+        """The 8 wheels' rail at time t (s), continuous (:func:`continuous_wheel_rail`)."""
+        return continuous_wheel_rail(
+            params, self.speed_m_per_s, left_m=self.left_m,
+            right_m=lambda positions_m: self.right_fraction * self.left_m(positions_m))
 
-        def at(t_s: float) -> np.ndarray:
-            left = self.left_m(self.speed_m_per_s * t_s + positions)
-            return np.where(right, self.right_fraction * left, left)
 
-        return at
+def continuous_wheel_rail(params: VehicleParameters, speed_m_per_s: float, *,
+                          left_m: Callable[[np.ndarray], np.ndarray],
+                          right_m: Callable[[np.ndarray], np.ndarray],
+                          flats: Sequence[WheelFlat] = ()) -> Callable[[float], np.ndarray]:
+    """The 8 wheels' rail at time t (s), continuous (for :func:`hertz_reference`'s
+    ``rail_m``): the front axle at speed·t on the rails ``left_m(x)`` and ``right_m(x)``, each
+    axle its distance behind it, and each wheel's ``flats`` at the distance rolled, speed·t."""
+    positions = -np.repeat(trailing_distances_m(params), 2)
+    right = np.tile([False, True], len(positions) // 2)
+
+    def at(t_s: float) -> np.ndarray:
+        x = speed_m_per_s * t_s + positions
+        heights = np.where(right, right_m(x), left_m(x))
+        if flats:
+            heights = heights + wheel_flat_heights(flats, WHEEL_NAMES,
+                                                   np.array([speed_m_per_s * t_s]))[0]
+        return heights
+
+    return at
 
 
 def errors_against(run: RunResult, accel_m_per_s2: np.ndarray, force_n: np.ndarray, *,

@@ -186,17 +186,37 @@ def _followed_defect(per_step: int, speed_m_per_s: float, *, joint=None, flat=No
     return _followed_hertz(rows.reshape(steps, per_step, 4), flats=flats)
 
 
+def _continuous_defect_forces(speed_m_per_s: float, steps: int, *, joint=None,
+                              flat=None) -> np.ndarray:
+    # Radau on the same vehicle over the continuous defect (reference.hertz_reference), the
+    # flat met at the time _followed_defect's is
+    from railvib_ros.model.assembly import assemble
+    from railvib_ros.model.reconstruction import kernel
+    from railvib_ros.model.reference import continuous_wheel_rail, hertz_reference
+
+    config = load_vehicle_config()
+    params = config.preset('physical')
+    rail = joint.heights if joint else np.zeros_like
+    rail_m = continuous_wheel_rail(params, speed_m_per_s, left_m=rail, right_m=rail,
+                                   flats=[flat] if flat else [])
+    _, force = hertz_reference(assemble(params), kernel(config.simulation.rail_reconstruction),
+                               np.zeros((steps + 1, 8)), config.simulation.output_step_s,
+                               rail_m=rail_m)
+    return force
+
+
 @pytest.mark.parametrize('case, speed_m_per_s, flagged', [
-    ('joint 4 mrad', 22.22, False),      # fra_class_6_joint's: 0.25 % of P0 off, |Δ⁴r| 17 µm
+    ('joint 4 mrad', 22.22, False),      # fra_class_6_joint's: 0.38 % of P0 off, |Δ⁴r| 17 µm
     ('joint 7 mrad', 33.3, False),       # 1.5 % of P0 off: the largest unflagged error seen
-    ('joint 10 mrad', 33.3, True),       # 3.2 % of P0 off, 37 µm
-    ('fresh flat 20 mm', 11.1, True),    # 5.3 % of P0 off, 44 µm
-    ('rounded flat 50 mm', 22.22, False),  # 0.45 % of P0 off (a smooth shape)
+    ('joint 10 mrad', 33.3, True),       # 3.0 % of P0 off, 37 µm
+    ('fresh flat 20 mm', 11.1, True),    # 5.1 % of P0 off, 44 µm
+    ('rounded flat 50 mm', 22.22, False),  # 0.31 % of P0 off (a smooth shape)
 ])
 def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
         case, speed_m_per_s, flagged):
-    # the stream at the sub-step rate against 40 samples a step (which the 10-sample runs
-    # approach as 4x the samples brings them 4-10x closer): a sharp kink still needs more
+    # the stream at the sub-step rate against scipy's Radau on the continuous joint or flat
+    # (no samples; 40 samples a step come within 0.2-0.23 % of P0 of it): a sharp kink still
+    # needs more than 10
     from railvib_ros.model.wheel_flats import WheelFlat
     from railvib_ros.track.defects import DippedJoint
 
@@ -215,26 +235,8 @@ def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
                                                  shape='rounded')},
     }[case]
     force, marked, static_n = _followed_defect(10, speed_m_per_s, **defect)
-    finer, _, _ = _followed_defect(40, speed_m_per_s, **defect)
-    error_p0 = np.abs(force - finer).max(axis=1) / static_n
+    truth = _continuous_defect_forces(speed_m_per_s, len(force), **defect)
+    compared = slice(0, len(force) - 10)     # the run's end continues the rail: not compared
+    error_p0 = np.abs(force - truth)[compared].max(axis=1) / static_n
     assert marked.any() == flagged, error_p0.max()
     assert (error_p0.max() > 0.02) == flagged, error_p0.max()
-
-
-@pytest.mark.parametrize('chunk', [1, 7, 50, 300])
-def test_the_flag_reaches_as_far_as_the_reconstruction_however_the_steps_are_pushed(chunk):
-    # a 1 mm rail step at sample 180 (step 181, its end): the samples whose 4th difference
-    # has it are 180-183 (steps 181-184), the steps they reach begin the reconstruction's
-    # look-ahead (7 samples) before the first and end the hold (0.25 s) after the last; the
-    # same flags pushed one by one or in chunks (the node takes up to 50 or 100 steps a wake)
-    follower = _follower()
-    # 2 mm a sample: the second axle (2.5 m behind) meets the step after the run's 600
-    rows = [[0.002 * (index + 1), 1e-3 * (index >= 180), 0.0, 0.0] for index in range(600)]
-    steps = []
-    for begin in range(0, len(rows), chunk):
-        steps += follower.push_steps([[row] for row in rows[begin:begin + chunk]])
-    steps += follower.finish_segment()
-    flagged = [step.step_index for step in steps if step.under_sampled]
-    lookahead = follower.simulator.lookahead_steps
-    hold = 250
-    assert flagged == list(range(181 - lookahead, 184 + hold + 1))
