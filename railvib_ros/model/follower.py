@@ -172,12 +172,14 @@ class TrackFollower:
         return fourth.reshape(len(heights), -1).max(axis=1) > self._rough_limit_m
 
     def _fade(self, rows: np.ndarray, per_step: int) -> None:
-        """Raise the rail from the segment's first heights, step by step (in place)."""
+        """Raise the rail from the segment's first heights, sample by sample (in place)."""
         numbers = self._fade_step + 1 + np.arange(len(rows) // per_step)
         numbers = numbers[numbers <= self._fade_steps]
         self._fade_step = int(numbers[-1])
         fading = rows[:len(numbers) * per_step]
-        weight = np.repeat(0.5 - 0.5 * np.cos(np.pi * numbers / self._fade_steps), per_step)
+        # each sample at its own time: a weight held over a step's samples steps the rail
+        progress = (numbers[:, None] - 1 + np.arange(1, per_step + 1) / per_step).ravel()
+        weight = 0.5 - 0.5 * np.cos(np.pi * progress / self._fade_steps)
         fading[:, 1:3] = self._fade_from + weight[:, None] * (fading[:, 1:3] - self._fade_from)
         fading[:, 3] = 1.0
 

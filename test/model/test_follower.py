@@ -240,3 +240,21 @@ def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
     error_p0 = np.abs(force - truth)[compared].max(axis=1) / static_n
     assert marked.any() == flagged, error_p0.max()
     assert (error_p0.max() > 0.02) == flagged, error_p0.max()
+
+
+def test_a_segment_fades_in_smoothly_at_10_samples_a_step():
+    # a simulator joining a running stream at the sub-step rate (impacts:=true after a
+    # restart) starts at rest on a rail in motion, which fades in over 0.5 s: sample by
+    # sample, not in steps of a 1 ms step (those kinked the rail every step: 900 steps were
+    # flagged under_sampled after a kill -9 and restart on fra_class_6_joint)
+    config = load_vehicle_config()
+    params = config.preset()
+    simulator = VehicleSimulator(params=params, settings=config.settings(),
+                                 input_samples_per_step=10)
+    follower = TrackFollower(simulator, trailing_distances_m(params))
+    positions = 2e-3 * np.arange(1, 1001 * 10)
+    left = 1e-2 * np.sin(2 * np.pi * positions / 20.0 + 1.0)   # 10 mm, 20 m wavelength
+    rows = np.column_stack([positions, left, -left, 0.0 * left])[:10000].reshape(1000, 10, 4)
+    steps = follower.push_steps(rows.tolist())
+    assert sum(step.bridged for step in steps) >= 490          # the fade's 500 steps
+    assert not any(step.under_sampled for step in steps)
