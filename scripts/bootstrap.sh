@@ -18,8 +18,9 @@ setup_venv() {  # setup_venv VENV [extra pip arguments...]: the pinned packages 
   local venv=$1; shift
   local stamp="$venv/.railvib_stamp"
   local want
+  # (without the tools the last substitution must still succeed: set -e ends on its status)
   want="$(cat "$root/requirements.txt" "$root/requirements-ros.txt" "$root/setup.py" \
-    | sha256sum) $tools $* $( [ -n "$tools" ] && ls "$tools/wheels" | sha256sum)"
+    | sha256sum) $tools $* $( [ -z "$tools" ] || ls "$tools/wheels" | sha256sum)"
   if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
     return 0
   fi
