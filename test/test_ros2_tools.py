@@ -299,6 +299,38 @@ def test_ros2_launch_of_two_vehicles_in_a_namespace_on_sim_time(ros2_tools, inst
         assert f'{len(records.step_index)} step records' in report, report
 
 
+def test_ros2_launch_of_impacts_without_a_recorder_streams_at_the_substep_rate(
+        ros2_tools, installed_env, tmp_path):
+    # impacts:=true record:=false: the simulator on 10 samples a step (ros2 param get), the
+    # stream at 10 kHz in 500-sample messages: 20 a second in real time (ros2 topic hz); the
+    # generator runs at most its 0.5 s lead ahead, so the rate is 20/s within the tool's own
+    # noise, far below it only if the graph stalled. record:=false once failed in launch_ros
+    # (an empty wait_for_nodes list)
+    lease = allocate_domain_id()
+    try:
+        run = _launch(ros2_tools, installed_env, lease.domain_id, tmp_path, 'impacts:=true',
+                      'record:=false')
+        try:
+            output = _ros2(ros2_tools, run.env, 'param', 'get', f'/{graph.SIMULATOR_NODE}',
+                           'input_samples_per_step')
+            assert 'Integer value is: 10' in output, output + run.output()[-3000:]
+            hz = subprocess.Popen(
+                [str(ros2_tools.ros2), 'topic', 'hz', graph.IRREGULARITY_TOPIC, '--window',
+                 '20'], env=run.env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT, text=True)
+            time.sleep(10.0)
+            hz.send_signal(signal.SIGINT)
+            rates = [float(rate) for rate in re.findall(r'average rate: ([0-9.]+)',
+                                                        hz.communicate(timeout=30.0)[0])]
+        finally:
+            code = run.stop(presses=2)
+    finally:
+        lease.release()
+    assert code == 0, run.output()[-3000:]
+    assert 'Traceback' not in run.output()
+    assert rates and 5.0 < np.median(rates) < 40.0, rates
+
+
 def test_a_node_that_fails_ends_the_launch_with_exit_code_1(ros2_tools, installed_env,
                                                             tmp_path):
     # a params file with a value out of range for the simulator: it exits 2 at start-up

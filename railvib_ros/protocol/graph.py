@@ -291,8 +291,9 @@ def full_run(**arguments: Any) -> list[LaunchedNode]:
     impacts = _impact_parameters(values['impact_substeps']) if values['impacts'] else {}
     for index, car in enumerate(cars):
         clock = {'publish_clock': True} if use_sim_time and index == 0 else {}
+        # no empty list: launch_ros refuses one as a parameter value (record:=false failed)
         nodes.append(LaunchedNode(name=SIMULATOR_NODE, namespace=car, parameters={
-            'wait_for_nodes': [recorder] if record else [], **sim_time, **clock,
+            **({'wait_for_nodes': [recorder]} if record else {}), **sim_time, **clock,
             **impacts.get(SIMULATOR_NODE, {})}))
         start = {'start_position_m': -index * values['car_spacing_m']} if index else {}
         nodes.append(LaunchedNode(name=TRACK_NODE, namespace=car, parameters={

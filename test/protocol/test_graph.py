@@ -46,6 +46,8 @@ def test_a_train_without_recorder_on_sim_time():
     generators = [n.parameters for n in nodes if n.name == TRACK]
     assert [p.get('start_position_m', 0.0) for p in generators] == [0.0, -20.0, -40.0]
     assert all(p['wait_for_nodes'] == [SIM] for p in generators)
+    # launch_ros refuses an empty list as a parameter value
+    assert all(value != [] for node in nodes for value in node.parameters.values())
 
 
 def test_a_recorded_train_records_every_car_in_one_bag():
