@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import enum
+import gc
 import os
 import signal
 import sys
@@ -187,6 +188,10 @@ def run_node(
         signal.pthread_sigmask(signal.SIG_UNBLOCK, stop_signals)
         rclpy.try_shutdown()
         return EXIT_CONFIG_ERROR
+    # what start-up made (modules, rclpy, the compiled model, numba's compiler: ~85 000
+    # objects) is never garbage: frozen out of the collector, whose full passes over it took
+    # 20-60 ms with every thread stopped (a 1 kHz loop's wakes up to 100 ms late)
+    gc.freeze()
     kind = executor_kind(node) if callable(executor_kind) else executor_kind
     executor = make_executor(kind)
     executor.add_node(node)

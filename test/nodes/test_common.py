@@ -87,6 +87,27 @@ def test_a_stop_signal_just_after_the_spin_ends_the_node_cleanly():
     assert 'Traceback' not in done.stderr, done.stderr
 
 
+FROZEN_AT_THE_SPIN = '''
+import gc
+import os
+
+from rclpy.node import Node
+from railvib_ros.nodes import common
+
+common.spin_until_shutdown = lambda executor: os._exit(0 if gc.get_freeze_count() > 20000 else 4)
+raise SystemExit(common.run_node(lambda: Node('frozen')))
+'''
+
+
+@pytest.mark.graph
+def test_what_start_up_made_is_frozen_out_of_the_collector_before_the_spin():
+    # a full collection over start-up's ~85 000 objects took 20-60 ms with every thread
+    # stopped: the real-time loop's lateness p99 was 21-29 ms with Hertz contact (numba's
+    # objects), 0.7-2.1 ms with them frozen (benchmarks/bench_graph.py --cases rt-impacts)
+    done = _run_script(FROZEN_AT_THE_SPIN)
+    assert done.returncode == 0, done.stderr
+
+
 @pytest.mark.parametrize('text, message', [
     (None, '--params-file /nonexistent/nodes.yaml: cannot read: No such file or directory'),
     ('vehicle_simulator:\n  ros__parameters:\n    pacing: [\n', 'not valid YAML at line 4'),
