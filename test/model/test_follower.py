@@ -245,7 +245,7 @@ def test_at_10_samples_a_step_the_flag_marks_impacts_off_by_2_percent_of_p0(
 def test_a_segment_fades_in_smoothly_at_10_samples_a_step():
     # a simulator joining a running stream at the sub-step rate (impacts:=true after a
     # restart) starts at rest on a rail in motion, which fades in over 0.5 s: sample by
-    # sample, not in steps of a 1 ms step (those kinked the rail every step: 900 steps were
+    # sample, not in steps of a 1 ms step (those kinked the rail every step: 1270 steps were
     # flagged under_sampled after a kill -9 and restart on fra_class_6_joint)
     config = load_vehicle_config()
     params = config.preset()
@@ -258,3 +258,22 @@ def test_a_segment_fades_in_smoothly_at_10_samples_a_step():
     steps = follower.push_steps(rows.tolist())
     assert sum(step.bridged for step in steps) >= 490          # the fade's 500 steps
     assert not any(step.under_sampled for step in steps)
+
+
+@pytest.mark.parametrize('chunk', [1, 7, 50, 300])
+def test_the_flag_reaches_as_far_as_the_reconstruction_however_the_steps_are_pushed(chunk):
+    # a 1 mm rail step at sample 180 (step 181, its end): the samples whose 4th difference
+    # has it are 180-183 (steps 181-184), the steps they reach begin the reconstruction's
+    # look-ahead (7 samples) before the first and end the hold (0.25 s) after the last; the
+    # same flags pushed one by one or in chunks (the node takes up to 50 or 100 steps a wake)
+    follower = _follower()
+    # 2 mm a sample: the second axle (2.5 m behind) meets the step after the run's 600
+    rows = [[0.002 * (index + 1), 1e-3 * (index >= 180), 0.0, 0.0] for index in range(600)]
+    steps = []
+    for begin in range(0, len(rows), chunk):
+        steps += follower.push_steps([[row] for row in rows[begin:begin + chunk]])
+    steps += follower.finish_segment()
+    flagged = [step.step_index for step in steps if step.under_sampled]
+    lookahead = follower.simulator.lookahead_steps
+    hold = 250
+    assert flagged == list(range(181 - lookahead, 184 + hold + 1))
