@@ -52,6 +52,21 @@ class Launched:
                 time.sleep(0.05)
         return self.process.wait(timeout=timeout_s)
 
+    def assert_stopped_cleanly(self, code: int, nodes: tuple[str, ...] = NODE_NAMES) -> None:
+        """Every node of ``nodes`` ended cleanly (launch says so), none died, no traceback, and
+        ``ros2 launch`` exited 0 (``code``).
+
+        Or it died of SIGINT after all of that: a second press that lands once launch's event
+        loop has ended (every process finished) meets Python's default handler in launch
+        itself, which then ends by the signal (seen in CI: the nodes closed within the 50 ms
+        between presses). That is launch's, not the nodes', and changes nothing they did."""
+        output = self.output()
+        assert 'Traceback' not in output and 'process has died' not in output, output[-4000:]
+        for name in nodes:
+            assert re.search(rf'\[{name}-\d+\]: process has finished cleanly', output), (
+                name, output[-4000:])
+        assert code in (0, -signal.SIGINT), (code, output[-3000:])
+
 
 def _launch(ros2_tools, installed_env, domain_id: int, tmp_path: Path, *arguments: str,
             bag: Path | None = None) -> Launched:
@@ -229,9 +244,8 @@ def test_sigint_ends_the_launch_cleanly_and_railvib_analyze_reads_the_bag(
     _wait_recorded(launched, {graph.STEP_TOPIC: before + 1500})
     # an impatient user: Ctrl-C twice (once, a second SIGINT after the spin ended the
     # simulator with a KeyboardInterrupt traceback and ros2 launch with exit 1)
-    assert launched.stop(presses=2) == 0, launched.output()[-3000:]
-    output = launched.output()
-    assert 'Traceback' not in output and '[FATAL]' not in output, output[-4000:]
+    launched.assert_stopped_cleanly(launched.stop(presses=2))
+    assert '[FATAL]' not in launched.output(), launched.output()[-4000:]
     records = read_step_records(launched.bag)
     np.testing.assert_array_equal(records.step_index, np.arange(1, len(records.step_index) + 1))
     # the live change is in the record, ramped in from the value before it
@@ -326,8 +340,7 @@ def test_ros2_launch_of_impacts_without_a_recorder_streams_at_the_substep_rate(
             code = run.stop(presses=2)
     finally:
         lease.release()
-    assert code == 0, run.output()[-3000:]
-    assert 'Traceback' not in run.output()
+    run.assert_stopped_cleanly(code, (graph.SIMULATOR_NODE, graph.TRACK_NODE))
     assert rates and 5.0 < np.median(rates) < 40.0, rates
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import enum
+import faulthandler
 import gc
 import os
 import signal
@@ -42,8 +43,8 @@ __all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ended_by_shutdown', 
            'EXIT_CONFIG_ERROR', 'EXIT_OK', 'EXIT_WORKER_FAILED', 'fail_node', 'LATCHED_QOS',
            'log_at_exit', 'make_executor', 'ProgressListener', 'quiet_at_shutdown',
            'RefusedPublishes', 'run_node', 'run_until_shutdown', 'SHUTDOWN_GRACE_S',
-           'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS', 'Throttle',
-           'throttled_warning']
+           'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS',
+           'TEARDOWN_TIMEOUT_S', 'Throttle', 'throttled_warning']
 
 EXIT_OK = 0
 EXIT_WORKER_FAILED = 1
@@ -80,6 +81,11 @@ SPIN_TIMEOUT_S = 0.1
 # may already fail on the context going down: an error is the shutdown's if the context goes
 # down within this time (s).
 SHUTDOWN_GRACE_S = 1.0
+
+TEARDOWN_TIMEOUT_S = 2.0
+"""Longest the middleware's teardown may take after a node's ``close()`` (s). It once hung
+(the simulator, after its final status: ``ros2 launch`` escalated to SIGKILL and exited 1); a
+stop is within launch's 5 s from SIGINT to SIGTERM whatever rclpy or DDS do at the end."""
 
 
 def stream_publisher(node: Node, message_type: type, topic: str) -> Publisher:
@@ -192,6 +198,7 @@ def run_node(
     # objects) is never garbage: frozen out of the collector, whose full passes over it took
     # 20-60 ms with every thread stopped (a 1 kHz loop's wakes up to 100 ms late)
     gc.freeze()
+    name = node.get_name()  # (its handle may be gone once the context is)
     kind = executor_kind(node) if callable(executor_kind) else executor_kind
     executor = make_executor(kind)
     executor.add_node(node)
@@ -200,12 +207,30 @@ def run_node(
     # a further Ctrl-C cannot interrupt closing a bag half way; SIGKILL stays the hard stop
     if isinstance(node, Closeable):
         node.close()
+    code = EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK
+    _bound_teardown(name, code)
     for timer in node.timers:  # nothing fires while the executor shuts down
         timer.cancel()
     executor.shutdown(timeout_sec=1.0)
     node.destroy_node()
     rclpy.try_shutdown()
-    _exit_now(EXIT_WORKER_FAILED if node in _FAILED_NODES else EXIT_OK)
+    _exit_now(code)
+
+
+def _bound_teardown(name: str, code: int) -> None:
+    """End the process with ``code`` if what is left after ``close()`` (the middleware's
+    goodbyes: executor, node, context) takes over :data:`TEARDOWN_TIMEOUT_S`: a warning, the
+    threads' stacks for whoever debugs it, and the exit. Everything the node promised (its bag
+    closed, its final status logged) is done by then."""
+    def expire() -> None:
+        print(f'[WARN] [{name}]: the middleware\'s teardown took over {TEARDOWN_TIMEOUT_S} s: '
+              'exiting without it; where each thread was:', file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        _exit_now(code)
+
+    watchdog = threading.Timer(TEARDOWN_TIMEOUT_S, expire)
+    watchdog.daemon = True
+    watchdog.start()
 
 
 def _stop_requested(signum: int, frame: object) -> None:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from railvib_ros.nodes import common
 from railvib_ros.protocol import graph
 from railvib_ros.harness.graph_runner import allocate_domain_id, graph_environment, resolve_command
 
@@ -85,6 +86,44 @@ def test_a_stop_signal_just_after_the_spin_ends_the_node_cleanly():
     done = _run_script(SIGNALLED_AGAIN)
     assert done.returncode == 0, done.stderr
     assert 'Traceback' not in done.stderr, done.stderr
+
+
+HUNG_TEARDOWN = '''
+import signal
+import threading
+
+from rclpy.node import Node
+from railvib_ros.nodes import common
+
+spin = common.spin_until_shutdown
+
+
+class HungAtTheEnd(Node):
+    def destroy_node(self):
+        threading.Event().wait()  # the middleware's goodbye never returns
+
+
+def stopped_at_once(executor):
+    signal.raise_signal(signal.SIGINT)  # Ctrl-C
+    spin(executor)
+
+
+common.spin_until_shutdown = stopped_at_once
+raise SystemExit(common.run_node(lambda: HungAtTheEnd('hung_at_the_end')))
+'''
+
+
+@pytest.mark.graph
+def test_a_teardown_that_hangs_after_close_still_ends_the_node_with_its_exit_code():
+    # seen once in CI: the simulator hung after its final status, SIGTERM did nothing and
+    # `ros2 launch` escalated to SIGKILL (exit 1). What is left after close() is bounded
+    began_s = time.monotonic()
+    done = _run_script(HUNG_TEARDOWN)
+    took_s = time.monotonic() - began_s
+    assert done.returncode == 0, done.stderr
+    assert took_s >= common.TEARDOWN_TIMEOUT_S, took_s
+    assert "[hung_at_the_end]: the middleware's teardown took over" in done.stderr, done.stderr
+    assert 'in destroy_node' in done.stderr, done.stderr  # where it hung, for whoever debugs
 
 
 FROZEN_AT_THE_SPIN = '''
