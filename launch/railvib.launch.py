@@ -20,6 +20,7 @@ from launch.events.process import ProcessExited
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from railvib_ros.launching import signal_children_without_reaping
 from railvib_ros.protocol import graph
 
 
@@ -45,6 +46,7 @@ def _end_of_run(event: ProcessExited, context: LaunchContext) -> list[Shutdown]:
 def generate_launch_description() -> LaunchDescription:
     """One argument per :data:`railvib_ros.protocol.graph.LAUNCH_SCHEMA` key, then the run's
     nodes."""
+    signal_children_without_reaping()  # else a Ctrl-C can end the run with exit 1 (255)
     defaults = graph.launch_defaults()
     return LaunchDescription([
         DeclareLaunchArgument(name, default_value=_text(defaults[name]),
