@@ -44,7 +44,7 @@ __all__ = ['check_params_files', 'CLOCK_QOS', 'Closeable', 'ended_by_shutdown', 
            'log_at_exit', 'make_executor', 'ProgressListener', 'quiet_at_shutdown',
            'RefusedPublishes', 'run_node', 'run_until_shutdown', 'SHUTDOWN_GRACE_S',
            'SPIN_TIMEOUT_S', 'spin_until_shutdown', 'stream_publisher', 'STREAM_QOS',
-           'TEARDOWN_TIMEOUT_S', 'Throttle', 'throttled_warning']
+           'TEARDOWN_STUCK_S', 'TEARDOWN_TIMEOUT_S', 'Throttle', 'throttled_warning']
 
 EXIT_OK = 0
 EXIT_WORKER_FAILED = 1
@@ -83,9 +83,14 @@ SPIN_TIMEOUT_S = 0.1
 SHUTDOWN_GRACE_S = 1.0
 
 TEARDOWN_TIMEOUT_S = 2.0
-"""Longest the middleware's teardown may take after a node's ``close()`` (s). It once hung
-(the simulator, after its final status: ``ros2 launch`` escalated to SIGKILL and exited 1); a
-stop is within launch's 5 s from SIGINT to SIGTERM whatever rclpy or DDS do at the end."""
+"""Longest the middleware's teardown may take after a node's ``close()`` (s). It hung in CI
+and here (the simulator or the recorder after its close: ``ros2 launch`` escalated to SIGKILL
+and exited 1); a stop is within launch's 5 s from SIGINT to SIGTERM whatever rclpy or DDS do
+at the end."""
+
+TEARDOWN_STUCK_S = 3.0
+"""After this long (s) a teardown that holds the interpreter (no Python thread can run) ends
+the process from C (faulthandler): every thread's stack and exit code 1, for it is a hang."""
 
 
 def stream_publisher(node: Node, message_type: type, topic: str) -> Publisher:
@@ -221,8 +226,12 @@ def _bound_teardown(name: str, code: int) -> None:
     """End the process with ``code`` if what is left after ``close()`` (the middleware's
     goodbyes: executor, node, context) takes over :data:`TEARDOWN_TIMEOUT_S`: a warning, the
     threads' stacks for whoever debugs it, and the exit. Everything the node promised (its bag
-    closed, its final status logged) is done by then."""
+    closed, its final status logged) is done by then. A teardown stuck with the GIL held
+    (no Python thread runs) is ended from C at :data:`TEARDOWN_STUCK_S`, exit code 1."""
+    faulthandler.dump_traceback_later(TEARDOWN_STUCK_S, exit=True)
+
     def expire() -> None:
+        faulthandler.cancel_dump_traceback_later()
         print(f'[WARN] [{name}]: the middleware\'s teardown took over {TEARDOWN_TIMEOUT_S} s: '
               'exiting without it; where each thread was:', file=sys.stderr, flush=True)
         faulthandler.dump_traceback(file=sys.stderr, all_threads=True)

@@ -31,12 +31,12 @@ raise SystemExit(run_node(Broken))
 '''
 
 
-def _run_script(source: str) -> subprocess.CompletedProcess:
+def _run_script(source: str, *arguments: str) -> subprocess.CompletedProcess:
     """Run a node script (``python -c``) in a leased ROS domain; its exit code and output."""
     lease = allocate_domain_id()
     try:
-        return subprocess.run([sys.executable, '-c', source], capture_output=True, text=True,
-                              timeout=60, env=graph_environment(lease.domain_id))
+        return subprocess.run([sys.executable, '-c', source, *arguments], capture_output=True,
+                              text=True, timeout=60, env=graph_environment(lease.domain_id))
     finally:
         lease.release()
 
@@ -89,7 +89,9 @@ def test_a_stop_signal_just_after_the_spin_ends_the_node_cleanly():
 
 
 HUNG_TEARDOWN = '''
+import ctypes
 import signal
+import sys
 import threading
 
 from rclpy.node import Node
@@ -100,6 +102,8 @@ spin = common.spin_until_shutdown
 
 class HungAtTheEnd(Node):
     def destroy_node(self):
+        if sys.argv[1] == 'holding the GIL':  # a C call that never lets go of it
+            ctypes.PyDLL(None).sleep(60)
         threading.Event().wait()  # the middleware's goodbye never returns
 
 
@@ -118,12 +122,24 @@ def test_a_teardown_that_hangs_after_close_still_ends_the_node_with_its_exit_cod
     # seen once in CI: the simulator hung after its final status, SIGTERM did nothing and
     # `ros2 launch` escalated to SIGKILL (exit 1). What is left after close() is bounded
     began_s = time.monotonic()
-    done = _run_script(HUNG_TEARDOWN)
+    done = _run_script(HUNG_TEARDOWN, 'releasing the GIL')
     took_s = time.monotonic() - began_s
     assert done.returncode == 0, done.stderr
     assert took_s >= common.TEARDOWN_TIMEOUT_S, took_s
     assert "[hung_at_the_end]: the middleware's teardown took over" in done.stderr, done.stderr
     assert 'in destroy_node' in done.stderr, done.stderr  # where it hung, for whoever debugs
+
+
+@pytest.mark.graph
+def test_a_teardown_stuck_holding_the_interpreter_is_ended_from_c_with_exit_1():
+    # no Python thread can run then (seen: the recorder hung after its close and nothing in it
+    # ran for 15 s, until launch's SIGKILL): a hang, with every thread's stack
+    began_s = time.monotonic()
+    done = _run_script(HUNG_TEARDOWN, 'holding the GIL')
+    took_s = time.monotonic() - began_s
+    assert done.returncode == 1, done.stderr
+    assert common.TEARDOWN_STUCK_S <= took_s < 60.0, took_s
+    assert 'Timeout (0:00:03)!' in done.stderr and 'in destroy_node' in done.stderr, done.stderr
 
 
 FROZEN_AT_THE_SPIN = '''
