@@ -246,6 +246,11 @@ def _stop_requested(signum: int, frame: object) -> None:
     """Python-level handler of SIGINT and SIGTERM: nothing to do, rclpy's has shut down."""
 
 
+# libc's fflush, looked up at import: at exit a dlopen would wait for the loader's lock, which
+# a thread of the middleware may hold while it ends
+_FLUSH_C_STREAMS = ctypes.CDLL(None).fflush
+
+
 def _exit_now(code: int) -> NoReturn:
     """End the process with ``code`` once everything is closed and logged, without running
     the executor's destructor: rclpy 9.1.2's EventsExecutor aborts the process in it now and
@@ -253,7 +258,7 @@ def _exit_now(code: int) -> NoReturn:
     interpreter exit), which turned a clean stop into exit code -6."""
     sys.stdout.flush()
     sys.stderr.flush()
-    ctypes.CDLL(None).fflush(None)  # the C streams rcutils logs to
+    _FLUSH_C_STREAMS(None)  # the C streams rcutils logs to
     os._exit(code)
 
 
