@@ -28,6 +28,7 @@ from railvib_ros.recording import recorded_counts
 NODE_NAMES = (graph.SIMULATOR_NODE, graph.TRACK_NODE, graph.RECORDER_NODE)
 LAUNCH_TIMEOUT_S = 120.0
 STIFFNESS = graph.STIFFNESS_PARAMETER
+STOP_RUNS = 20  # repetitions of a Ctrl-C'd run (-m stress)
 
 
 @dataclass
@@ -311,6 +312,26 @@ def test_ros2_launch_of_two_vehicles_in_a_namespace_on_sim_time(ros2_tools, inst
                               'analyze', str(run.bag), '--topic', topic, '--no-figures',
                               '--output-dir', str(tmp_path / 'analysis')], tmp_path, run.env)
         assert f'{len(records.step_index)} step records' in report, report
+
+
+@pytest.mark.parametrize('run', [pytest.param(run, marks=pytest.mark.stress)
+                                 for run in range(STOP_RUNS)])
+def test_a_recording_launch_of_impacts_stopped_by_ctrl_c_twice_ends_cleanly(
+        run, ros2_tools, installed_env, tmp_path):
+    # the stops CI once failed on, repeated (-m stress): the simulator hung after its final
+    # status, the recorder after its close, launch reported a node that had just exited as
+    # "exit code 255" (CPython gh-87744); 3 of ~84 such stops here under load, 0 of 74 after
+    lease = allocate_domain_id()
+    try:
+        launched = _launch(ros2_tools, installed_env, lease.domain_id, tmp_path, 'impacts:=true')
+        try:
+            _wait_recorded(launched, {graph.STEP_TOPIC: 2000})
+        finally:
+            code = launched.stop(presses=2)
+    finally:
+        lease.release()
+    launched.assert_stopped_cleanly(code)
+    assert "teardown took over" not in launched.output(), launched.output()[-4000:]
 
 
 def test_ros2_launch_of_impacts_without_a_recorder_streams_at_the_substep_rate(
