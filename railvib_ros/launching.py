@@ -7,7 +7,9 @@ reaped there, behind asyncio's child watcher, which reports exit code 255 ("Unkn
 process pid ..., will report returncode 255"): launch logs "process has died [exit code 255]"
 and the run ends with exit 1. Seen here in 2 of ~70 Ctrl-C'd runs under load. That is CPython's
 gh-87744, fixed in 3.13 by sending the signal with ``os.kill`` alone (python/cpython#121126);
-:func:`signal_children_without_reaping` gives the launch process that behaviour.
+:func:`signal_children_without_reaping` gives the launch process that behaviour, and keeps
+Popen's check that a child whose exit is known is not signalled (a reaped pid can be reused:
+gh-127049 is the gap that remains, between the watcher's reap and the loop's callback).
 """
 from __future__ import annotations
 
@@ -34,6 +36,8 @@ def _send_signal(self: BaseSubprocessTransport, signum: int) -> None:
     process = self._proc
     if process is None:  # the transport is closed (asyncio's own check)
         raise ProcessLookupError()
+    if process.returncode is not None:  # reaped and known: its pid may be another's now
+        return
     try:
         os.kill(process.pid, signum)
     except ProcessLookupError:  # reaped meanwhile: nothing left to stop

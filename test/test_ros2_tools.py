@@ -57,16 +57,18 @@ class Launched:
         """Every node of ``nodes`` ended cleanly (launch says so), none died, no traceback, and
         ``ros2 launch`` exited 0 (``code``).
 
-        Or it died of SIGINT after all of that: a second press that lands once launch's event
-        loop has ended (every process finished) meets Python's default handler in launch
-        itself, which then ends by the signal (seen in CI: the nodes closed within the 50 ms
-        between presses). That is launch's, not the nodes', and changes nothing they did."""
+        Or, after all of that, it ended on a second press that came once its event loop had
+        ended (every process finished; seen in CI, the nodes closed within the 50 ms between
+        presses): launch has put Python's handler back by then, so the press is a
+        KeyboardInterrupt in launch itself: exit 2 (ros2cli's answer to one) or, in the
+        interpreter's finalisation, death by SIGINT (-2, seen in CI). That is launch's, and
+        changes nothing the nodes did."""
         output = self.output()
         assert 'Traceback' not in output and 'process has died' not in output, output[-4000:]
         for name in nodes:
             assert re.search(rf'\[{name}-\d+\]: process has finished cleanly', output), (
                 name, output[-4000:])
-        assert code in (0, -signal.SIGINT), (code, output[-3000:])
+        assert code in (0, signal.SIGINT, -signal.SIGINT), (code, output[-3000:])
 
 
 def _launch(ros2_tools, installed_env, domain_id: int, tmp_path: Path, *arguments: str,

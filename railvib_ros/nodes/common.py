@@ -85,12 +85,13 @@ SHUTDOWN_GRACE_S = 1.0
 TEARDOWN_TIMEOUT_S = 2.0
 """Longest the middleware's teardown may take after a node's ``close()`` (s). It hung in CI
 and here (the simulator or the recorder after its close: ``ros2 launch`` escalated to SIGKILL
-and exited 1); a stop is within launch's 5 s from SIGINT to SIGTERM whatever rclpy or DDS do
-at the end."""
+and exited 1). With a ``close()`` that takes well under 3 s (a bag's index, a thread's join), a
+stop is within launch's 5 s from SIGINT to SIGTERM whatever rclpy or DDS do at the end."""
 
 TEARDOWN_STUCK_S = 3.0
 """After this long (s) a teardown that holds the interpreter (no Python thread can run) ends
-the process from C (faulthandler): every thread's stack and exit code 1, for it is a hang."""
+the process from C (faulthandler): every thread's stack and exit code 1, for it is a hang
+(Python's unflushed stdout is lost then; the nodes log to stderr and rcutils' C streams)."""
 
 
 def stream_publisher(node: Node, message_type: type, topic: str) -> Publisher:
@@ -117,7 +118,9 @@ class Closeable(Protocol):
     """A node with resources to release after spinning ends (bag files, worker threads)."""
 
     def close(self) -> None:
-        """Release resources; called once, after the executor stopped, signals ignored."""
+        """Release resources; called once, when spinning has ended (a further SIGINT or SIGTERM
+        does nothing: the Python-level handlers are no-ops). Not bounded in time; what follows
+        it is (:data:`TEARDOWN_TIMEOUT_S`)."""
 
 
 def make_executor(kind: ExecutorKind) -> Executor:
@@ -175,7 +178,10 @@ def run_node(
     Returns:
         2 if the node could not be built because of its configuration (one line
         ``<program>: error: <reason>`` on stderr). Otherwise it ends the process once the node
-        is closed: 0 after a signal-initiated shutdown, 1 after a worker thread failed.
+        is closed: 0 after a signal-initiated shutdown, 1 after a worker thread failed. The
+        rest of the teardown is bounded (:func:`_bound_teardown`): the same code after
+        :data:`TEARDOWN_TIMEOUT_S`, or 1 (as a failed worker) when it holds the GIL past
+        :data:`TEARDOWN_STUCK_S`.
     """
     argv = sys.argv if argv is None else argv
     program = argv[0].rsplit('/', 1)[-1] if argv else 'railvib_ros'
@@ -231,7 +237,7 @@ def _bound_teardown(name: str, code: int) -> None:
     faulthandler.dump_traceback_later(TEARDOWN_STUCK_S, exit=True)
 
     def expire() -> None:
-        faulthandler.cancel_dump_traceback_later()
+        # (the C backstop stays armed: a flush below can block on a stream's lock too)
         print(f'[WARN] [{name}]: the middleware\'s teardown took over {TEARDOWN_TIMEOUT_S} s: '
               'exiting without it; where each thread was:', file=sys.stderr, flush=True)
         faulthandler.dump_traceback(file=sys.stderr, all_threads=True)

@@ -1,6 +1,7 @@
 """The node wrapper (railvib_ros.nodes.common.run_node): what every node does on failure."""
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -93,6 +94,7 @@ import ctypes
 import signal
 import sys
 import threading
+import time
 
 from rclpy.node import Node
 from railvib_ros.nodes import common
@@ -110,6 +112,7 @@ class HungAtTheEnd(Node):
 def stopped_at_once(executor):
     signal.raise_signal(signal.SIGINT)  # Ctrl-C
     spin(executor)
+    print(f'spin ended at {time.monotonic()}', file=sys.stderr, flush=True)
 
 
 common.spin_until_shutdown = stopped_at_once
@@ -121,11 +124,9 @@ raise SystemExit(common.run_node(lambda: HungAtTheEnd('hung_at_the_end')))
 def test_a_teardown_that_hangs_after_close_still_ends_the_node_with_its_exit_code():
     # seen once in CI: the simulator hung after its final status, SIGTERM did nothing and
     # `ros2 launch` escalated to SIGKILL (exit 1). What is left after close() is bounded
-    began_s = time.monotonic()
-    done = _run_script(HUNG_TEARDOWN, 'releasing the GIL')
-    took_s = time.monotonic() - began_s
+    done, took_s = _teardown_of(HUNG_TEARDOWN, 'releasing the GIL')
     assert done.returncode == 0, done.stderr
-    assert took_s >= common.TEARDOWN_TIMEOUT_S, took_s
+    assert common.TEARDOWN_TIMEOUT_S <= took_s < 30.0, took_s
     assert "[hung_at_the_end]: the middleware's teardown took over" in done.stderr, done.stderr
     assert 'in destroy_node' in done.stderr, done.stderr  # where it hung, for whoever debugs
 
@@ -134,12 +135,20 @@ def test_a_teardown_that_hangs_after_close_still_ends_the_node_with_its_exit_cod
 def test_a_teardown_stuck_holding_the_interpreter_is_ended_from_c_with_exit_1():
     # no Python thread can run then (seen: the recorder hung after its close and nothing in it
     # ran for 15 s, until launch's SIGKILL): a hang, with every thread's stack
-    began_s = time.monotonic()
-    done = _run_script(HUNG_TEARDOWN, 'holding the GIL')
-    took_s = time.monotonic() - began_s
+    done, took_s = _teardown_of(HUNG_TEARDOWN, 'holding the GIL')
     assert done.returncode == 1, done.stderr
-    assert common.TEARDOWN_STUCK_S <= took_s < 60.0, took_s
+    assert common.TEARDOWN_STUCK_S <= took_s < 30.0, took_s
     assert 'Timeout (0:00:03)!' in done.stderr and 'in destroy_node' in done.stderr, done.stderr
+
+
+def _teardown_of(source: str, *arguments: str) -> tuple[subprocess.CompletedProcess, float]:
+    """Run a node script that prints when its spin ended; its result and the time (s) from
+    then to its exit (CLOCK_MONOTONIC is the machine's, shared by the processes)."""
+    done = _run_script(source, *arguments)
+    exited_s = time.monotonic()
+    ended = re.search(r'spin ended at ([0-9.]+)', done.stderr)
+    assert ended, done.stderr
+    return done, exited_s - float(ended.group(1))
 
 
 FROZEN_AT_THE_SPIN = '''
